@@ -41,6 +41,7 @@ OUT = ROOT / "benchmarks" / "results" / "band_model.json"
 DFEM = Path(sys.executable).with_name("dfem")
 H = 0.05  #: specimen height of examples/direct_shear.toml [m]
 ZONE = 2.5e-3  #: its mesh.zone_size [m]
+EDGE = 7.0e-3  #: its tessellation.edge_length [m]
 #: OUTER:BAND:FACTOR settings compared with the full model
 STUB = 1e-6  #: test.max_shear_displacement of the overhead runs [m] (~100 cycles)
 DEFAULT_SETTINGS = "voronoi:0.5:2,voronoi:0.5:4,voronoi:0.3:4,whole:0.5:4"
@@ -97,12 +98,16 @@ def main(argv=None) -> dict:
                 tag = f"k{k:g}_sn{sn / 1e6:g}_s{seed}"
                 cases.append((tag, "full", None, None, common, None))
                 for item in [x.strip() for x in a.settings.split(",") if x.strip()]:
-                    mode, bw, ox = item.split(":")
+                    # kind:band width/H:outer zone factor[:coarse block edge factor]
+                    mode, bw, ox, *ef = item.split(":")
                     bw, ox = float(bw), float(ox)
                     sets = common + [f"tessellation.band_width={bw * H:.6g}",
                                      f"mesh.outer_zone_size={ox * ZONE:.6g}",
                                      f'tessellation.outer="{mode}"']
                     setting = f"{mode} {bw:g}H, outer {ox:g}x"
+                    if ef:
+                        sets.append(f"tessellation.outer_edge_length={float(ef[0]) * EDGE:.6g}")
+                        setting += f", blocks {float(ef[0]):g}x"
                     cases.append((tag, setting, bw, ox, sets, mode))
     rows = []
     report = {

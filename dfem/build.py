@@ -202,8 +202,27 @@ def tessellate_scene(scene: Scene) -> Tessellation:
         joints=joint_segments(scene, region),
         kind=t.kind,
         tess_region=tess_region,
-        detail_region=band if t.outer == "whole" else None,  # None = "voronoi"
+        detail_region=band if t.outer in ("whole", "coarse") else None,  # None = "voronoi"
+        outer_edge_length=outer_edge_length(scene),
     )
+
+
+#: tessellation.outer_edge_length / tessellation.edge_length when not given (outer = "coarse")
+OUTER_EDGE_FACTOR = 2.0
+
+
+def outer_edge_length(scene: Scene) -> float | None:
+    """Edge length [m] of the band model's coarse outer blocks (None unless outer = "coarse")."""
+    from dfem.errors import DfemInputError
+
+    t = scene.tessellation
+    if t.outer != "coarse":
+        if t.outer_edge_length is not None:
+            raise DfemInputError("tessellation.outer_edge_length", t.outer_edge_length,
+                                 'needs tessellation.outer = "coarse"')
+        return None
+    return OUTER_EDGE_FACTOR * t.edge_length if t.outer_edge_length is None \
+        else t.outer_edge_length
 
 
 #: mesh.outer_zone_size / mesh.zone_size of the band model when outer_zone_size is not given

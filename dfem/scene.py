@@ -72,8 +72,12 @@ class TessellationSpec(_Strict):
     band_width: Pos | None = None
     #: outside the band: "voronoi" (the default with a band) = the Voronoi blocks and their
     #: flaws kept, zoned by mesh.outer_zone_size (default 4 x mesh.zone_size); "whole" = merged
-    #: into whole elastic blocks (faster, but 9-19 % off the full model's peak)
-    outer: Literal["whole", "voronoi"] | None = None
+    #: into whole elastic blocks (faster, but 9-19 % off the full model's peak); "coarse" =
+    #: merged into coarser bonded blocks of about tessellation.outer_edge_length
+    outer: Literal["whole", "voronoi", "coarse"] | None = None
+    #: mean edge length [m] of the coarse blocks outside the band (outer = "coarse" only;
+    #: default 2 x edge_length)
+    outer_edge_length: Pos | None = None
 
 
 class _JointBase(_Strict):

@@ -63,6 +63,12 @@ def test_bad_values_refused_at_load(sets, key):
         (["tessellation.band_width=0.02", 'tessellation.kind="none"'],
          "tessellation.band_width", "voronoi"),
         (['tessellation.outer="voronoi"'], "tessellation.outer", "band_width"),
+        # the coarse block size only means something for coarse outer blocks
+        (["tessellation.band_width=0.02", "tessellation.outer_edge_length=0.014"],
+         "tessellation.outer_edge_length", "coarse"),
+        # coarser, never finer than the band's blocks
+        (["tessellation.band_width=0.02", 'tessellation.outer="coarse"',
+          "tessellation.outer_edge_length=0.005"], "tessellation.outer_edge_length", ">="),
         # no band: there is nothing outside it to zone coarser
         (["mesh.outer_zone_size=0.01"], "mesh.outer_zone_size", "band_width"),
         # coarser, never finer than the band's zones
@@ -242,6 +248,48 @@ def test_outer_voronoi_keeps_flaws_and_zones_them_coarser():
     # the flaws outside the band are still there, as interfaces
     ib = vor.mesh.iface_blocks
     assert np.count_nonzero(outer[ib[:, 0]] & outer[ib[:, 1]]) > 10
+
+
+def test_outer_coarse_merges_groups_of_outer_blocks():
+    """outer = "coarse": the band's blocks are the full tessellation's; outside it the fine
+    blocks merge in groups into bonded blocks of about outer_edge_length (default 2 L)."""
+    bw = f"tessellation.band_width={0.3 * H}"
+    full = tessellate_scene(scene())
+    vor = scene(bw, 'tessellation.outer="voronoi"')
+    coarse = scene(bw, 'tessellation.outer="coarse"')
+    whole = scene(bw, 'tessellation.outer="whole"')
+    tc = tessellate_scene(coarse)
+    assert_tiling(tc)
+    strip = band_region(coarse)
+    fp = [full.block_polygon(b) for b in range(full.block_count)]
+    cp = [tc.block_polygon(b) for b in range(tc.block_count)]
+    fin, cin = reaches_into(fp, strip), reaches_into(cp, strip)
+    # the band blocks vertex for vertex
+    assert sorted(map(_key, (p for p, k in zip(fp, fin, strict=True) if k))) == \
+        sorted(map(_key, (p for p, k in zip(cp, cin, strict=True) if k)))
+    # outside: fewer, larger blocks than Voronoi, more than whole pieces
+    n_vor = np.count_nonzero(~fin)
+    n_coarse = np.count_nonzero(~cin)
+    n_whole = np.count_nonzero(outer_blocks(whole, tessellate_scene(whole)))
+    assert n_whole < n_coarse < n_vor
+    # mean area of the coarse outer blocks against the fine ones: 4x in an open domain;
+    # measured 2.3x here, where the 17.5 mm strips outside the band are thinner than a
+    # 14 mm-edge block (~28 mm across) and the band and the outline cut the groups. 1.5
+    # fails if nothing merges (1.0); 6 fails if the groups ignore the coarse generators
+    a_f = np.mean([shapely.Polygon(p).area for p, k in zip(fp, fin, strict=True) if not k])
+    a_c = np.mean([shapely.Polygon(p).area for p, k in zip(cp, cin, strict=True) if not k])
+    assert 1.5 < a_c / a_f < 6.0
+    # bonded flaws remain between coarse outer blocks (unlike whole pieces)
+    fl = tc.edge_kind == FLAW
+    eb = tc.edge_blocks[fl]
+    assert np.count_nonzero(~cin[eb[:, 0]] & ~cin[eb[:, 1]]) > 5
+    # deterministic: the same scene twice, the same blocks
+    assert np.array_equal(tessellate_scene(coarse).vertices, tc.vertices)
+    # the zones outside are coarser by default, as for "voronoi"
+    from dfem.build import block_zone_sizes
+
+    assert set(np.round(block_zone_sizes(coarse, tc) / coarse.mesh.zone_size, 12)) == {1.0, 4.0}
+    assert vor.tessellation.outer == "voronoi"
 
 
 # --------------------------------------------------------------------------- a short run

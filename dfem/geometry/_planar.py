@@ -386,10 +386,13 @@ class Subdivision:
             if not changed:
                 return
 
-    def merge_outside(self, outside) -> None:
+    def merge_outside(self, outside, groups: dict | None = None) -> None:
         """Merge the faces in ``outside`` with each other across FLAW edges, as far as the
         unions stay simple polygons (never across a joint or the outline). Deterministic:
-        faces in id order, each absorbing its outside neighbours in id order."""
+        faces in id order, each absorbing its outside neighbours in id order.
+
+        ``groups`` (face id -> label): only faces with the same label merge (the band
+        model's coarse outer blocks); None merges every connected outside piece."""
         outside = set(outside)
         changed = True
         while changed:
@@ -407,6 +410,8 @@ class Subdivision:
                         if self.ekind[self._edge(v, w)][0] == FLAW:
                             nbrs |= (self.vfaces[v] & self.vfaces[w]) - {fid}
                     for o in sorted(nbrs & outside):
+                        if groups is not None and groups[o] != groups[fid]:
+                            continue
                         if self._merge_faces(fid, o):
                             outside.discard(o)
                             merged = changed = True

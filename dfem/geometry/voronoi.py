@@ -248,8 +248,8 @@ def reaches_into(polygons, detail_region) -> np.ndarray:
 
 
 def tessellate(region, edge_length, *, iterations=100, seed=1, joints=(), kind="voronoi",
-               tess_region=None, detail_region=None, merge_fraction=MERGE_FRACTION,
-               sliver_fraction=SLIVER_FRACTION) -> Tessellation:
+               tess_region=None, detail_region=None, outer_edge_length=None,
+               merge_fraction=MERGE_FRACTION, sliver_fraction=SLIVER_FRACTION) -> Tessellation:
     """Cut ``region`` (CCW vertex array or shapely Polygon) into blocks of mean edge ``L``.
 
     Parameters
@@ -270,6 +270,11 @@ def tessellate(region, edge_length, *, iterations=100, seed=1, joints=(), kind="
     detail_region : optional polygon; Voronoi everywhere, but blocks with less than half of
         their area in it (:func:`reaches_into`) are merged into whole blocks (module
         docstring).
+    outer_edge_length : optional float [m], with ``detail_region``: the blocks outside it
+        are merged into coarser blocks of about this mean edge length instead of whole
+        pieces: a second, coarse set of Voronoi generators (same seed and relaxation) groups
+        the fine blocks by the generator nearest their centroid, and each group's connected
+        fine blocks become one block. The coarse blocks' outlines are fine Voronoi edges.
     merge_fraction, sliver_fraction : float
         Clean-up tolerances relative to ``L`` (module docstring).
     """
@@ -333,5 +338,21 @@ def tessellate(region, edge_length, *, iterations=100, seed=1, joints=(), kind="
     if detail_region is not None and kind == "voronoi":
         fids = sorted(sub.faces)
         reach = reaches_into([sub.xy[sub.faces[f]] for f in fids], detail_region)
-        sub.merge_outside([f for f, r in zip(fids, reach, strict=True) if not r])
+        out = [f for f, r in zip(fids, reach, strict=True) if not r]
+        groups = None
+        if outer_edge_length is not None:
+            Lc = float(outer_edge_length)
+            if not (math.isfinite(Lc) and L <= Lc <= small):
+                raise DfemInputError("tessellation.outer_edge_length", outer_edge_length,
+                                     f"must be >= tessellation.edge_length = {L:g} m and <= "
+                                     f"{small:g} m (smaller side of the specimen)")
+            # an independent stream of the same seed: the fine blocks stay those of the
+            # full tessellation
+            crng = np.random.default_rng([seed, 1])
+            C, cfixed = _generators(reg, Lc, [], crng, eps)
+            C = _lloyd(C, cfixed, reg, iterations, Lc)
+            cent = np.array([sub.xy[sub.faces[f]].mean(axis=0) for f in out]).reshape(-1, 2)
+            near = np.argmin(((cent[:, None, :] - C[None, :, :]) ** 2).sum(axis=2), axis=1)
+            groups = {f: int(g) for f, g in zip(out, near, strict=True)}
+        sub.merge_outside(out, groups)
     return sub.to_tessellation(reg_xy, joints, seed, L)
