@@ -61,9 +61,8 @@ def main(argv=None) -> int:
                   f" {row['wall_time_s']:.1f} |")
     dest = ROOT / "benchmarks" / "results" / "quasi_static.json"
     prev = json.loads(dest.read_text()) if dest.exists() else {}
-    for name, rows in out.items():  # earlier velocities of the same template are kept
-        keep = [r for r in prev.get(name, []) if r["velocity"] not in {x["velocity"] for x in rows}]
-        prev[name] = sorted(keep + rows, key=lambda r: -r["velocity"])
+    for name, rows in out.items():  # a template's rows are replaced (its scene may change)
+        prev[name] = sorted(rows, key=lambda r: -r["velocity"])
     dest.write_text(json.dumps(prev, indent=2) + "\n")
     return 0
 

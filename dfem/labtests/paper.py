@@ -14,7 +14,8 @@ Studies (the paper's sections and figures):
    1.0 MPa at 30 degrees (section 7, Fig. 15).
 5. ``block_size``: intact specimens with 5, 7, 9 and 11 mm blocks (Fig. 16). The paper
    varies the flaw stiffness "according to Equation 7"; dfem reads that as Eq. (7)'s
-   proportionality kn ~ 1 / dZ_min with the zones scaled with the blocks (zone size L / 2.8),
+   proportionality kn ~ 1 / dZ_min with the zones scaled with the blocks (zone size / L as in
+   the example scene),
    anchored at Table 1's 40 / 20 GPa/m for the 7 mm blocks: kn = 40 GPa/m x 7 mm / L. The
    absolute Eq. (7) value ((K + 4G/3) / dZ_min, about 6e12 Pa/m here, 150 x Table 1) would
    make the 7 mm case another material than the rest of the paper's studies; measured with
@@ -22,7 +23,8 @@ Studies (the paper's sections and figures):
 
 What the paper leaves open and dfem chooses (written into the report): Poisson's ratio 0.2,
 density 1200 kg/m^3, direct shear specimen 100 mm x 50 mm, UCS specimen 50 mm x 100 mm,
-zone size 2.5 mm, the box and platen set-up of the templates.
+the example scenes' zone sizes and loading velocities, the box and platen set-up of the
+templates.
 
 Writes ``report.md`` (one figure and one table per study, beside the paper's statement of
 what it found, and dfem's own checks with numbers), the figures, ``results.json`` and one
@@ -148,6 +150,9 @@ def run_paper(
         ]
     if want("block_size"):
         sizes = (0.010, 0.014) if quick else (0.005, 0.007, 0.009, 0.011)
+        # the zones scale with the blocks: the example's zone size / edge length
+        ex = load_scene(EXAMPLES / "direct_shear.toml")
+        zone_per_edge = ex.mesh.zone_size / ex.tessellation.edge_length
         results["studies"]["block_size"] = [
             env(
                 "block_size",
@@ -159,7 +164,7 @@ def run_paper(
                     # anchored at Table 1's 40 / 20 GPa/m for the 7 mm blocks
                     f"materials.flaw.normal_stiffness={40e9 * 0.007 / L:.6g}",
                     f"materials.flaw.shear_stiffness={20e9 * 0.007 / L:.6g}",
-                    f"mesh.zone_size={min(L / 2.8, 0.006) if not quick else L / 2}",
+                    f"mesh.zone_size={min(L * zone_per_edge, 0.006) if not quick else L / 2}",
                 ],
                 f"L{L * 1e3:g}mm",
             )
