@@ -6,11 +6,11 @@ The suite runs coarse versions of the example scenes (12 mm blocks for the direc
 same check on the full-size example scenes is measured in docs/labtests.md ("Quasi-static
 loading") by `python benchmarks/quasi_static.py`.
 
-The UCS is not here: its coarse versions are no proxy. Halving 0.01 m/s changed the UCS of
-the full-size example by 0.94 %, but by 4.5 % with 10 mm blocks and by 15 % with the 7 mm
-blocks in 4 mm zones, where the two velocities broke the specimen along different paths
-(a brittle specimen's peak is path-dependent); the full-size pair takes minutes, too long
-for the suite. docs/labtests.md gives the numbers.
+The UCS runs at full size (`test_ucs_at_full_size...` below): its coarse versions are no
+proxy. Halving 0.01 m/s changed the UCS of the full-size example by 0.94 % (benchmarks),
+but by 4.5 % with 10 mm blocks and by 15 % with the 7 mm blocks in 4 mm zones, where the two
+velocities broke the specimen along different paths (a brittle specimen's peak is
+path-dependent). The full-size pair is the suite's longest test (a few minutes).
 """
 
 from pathlib import Path
@@ -54,3 +54,20 @@ def test_halving_the_default_velocity_changes_the_peak_by_under_2_percent(name):
     assert fast["loading_velocity"] == v and slow["loading_velocity"] == v / 2
     # 2 %: the issue's definition of quasi-static loading
     assert fast[key] == pytest.approx(slow[key], rel=0.02)
+
+
+def test_ucs_at_full_size_halving_the_default_velocity_changes_the_ucs_by_under_2_percent():
+    """The example UCS scene as users run it (7 mm blocks, 2.5 mm zones), at its default
+    platen velocity and at half of it."""
+    scene = load_scene(EX / "ucs.toml", QUIET)
+    v = scene.test.platen_velocity
+    fast = run_scene(scene, None, progress=False, pictures=False)
+    slow = run_scene(
+        load_scene(EX / "ucs.toml", QUIET + [f"test.platen_velocity={v / 2}"]),
+        None, progress=False, pictures=False,
+    )
+    assert fast["loading_velocity"] == v and slow["loading_velocity"] == v / 2
+    # both runs must have passed their peak, or "UCS" is only the stress at the stop
+    assert fast["peak_reached"] and slow["peak_reached"]
+    # 2 %: the issue's definition of quasi-static loading
+    assert fast["ucs"] == pytest.approx(slow["ucs"], rel=0.02)
