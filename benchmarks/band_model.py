@@ -25,6 +25,7 @@ k and seed. Writes ``benchmarks/results/band_model.json``.
 from __future__ import annotations
 
 import argparse
+import tomllib
 import json
 import os
 import platform
@@ -40,8 +41,9 @@ SCENE = ROOT / "examples" / "direct_shear.toml"
 OUT = ROOT / "benchmarks" / "results" / "band_model.json"
 DFEM = Path(sys.executable).with_name("dfem")
 H = 0.05  #: specimen height of examples/direct_shear.toml [m]
-ZONE = 2.5e-3  #: its mesh.zone_size [m]
-EDGE = 7.0e-3  #: its tessellation.edge_length [m]
+_EX = tomllib.loads(SCENE.read_text())
+ZONE = _EX["mesh"]["zone_size"]  #: its mesh.zone_size [m]
+EDGE = _EX["tessellation"]["edge_length"]  #: its tessellation.edge_length [m]
 #: OUTER:BAND:FACTOR settings compared with the full model
 STUB = 1e-6  #: test.max_shear_displacement of the overhead runs [m] (~100 cycles)
 DEFAULT_SETTINGS = "voronoi:0.5:2,voronoi:0.5:4,voronoi:0.3:4,whole:0.5:4"
