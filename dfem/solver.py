@@ -366,9 +366,15 @@ class Solver:
         worst = int(node_block[int(np.argmax(speed))]) if len(speed) else -1
         what = ("kinetic energy is not finite" if status == ks.STATUS_NONFINITE else
                 f"kinetic energy exceeds {self.guard_factor:g} x the energy put in")
+        ms = self.info.get("mass_scaling")
+        if ms:  # the step that matters is the one of the scaled masses
+            crit = (f"critical step with the scaled masses {ms['dt'] / self.time_step_safety:.4g}"
+                    f" s (unscaled {self.info['dt_critical']:.4g} s)")
+        else:
+            crit = f"computed critical step {self.info['dt_critical']:.4g} s"
         msg = (f"unstable run at step {state.step} (t = {state.time:.6g} s): {what}; worst "
-               f"block {worst} (largest velocity). dt = {self.dt:.4g} s, computed critical "
-               f"step {self.info['dt_critical']:.4g} s: lower solver.time_step_safety (now "
+               f"block {worst} (largest velocity). dt = {self.dt:.4g} s, {crit}: lower "
+               f"solver.time_step_safety (now "
                f"{self.time_step_safety}), lower contact/spring stiffness, or remove very small "
                f"zones; with dt= given, use a smaller dt")
         return InstabilityError(msg, step=state.step, block=worst, state=state)

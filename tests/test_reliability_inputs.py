@@ -225,6 +225,9 @@ def test_instability_through_dfem_run_exit_1(tmp_path):
     assert "Traceback" not in r.stderr
     for word in ("unstable run at step", "block", "time_step_safety", str(out)):
         assert word in r.stderr, r.stderr
+    # the example runs with mass scaling: the message compares dt with the step of the
+    # scaled masses, not with the (much smaller) unscaled one
+    assert "critical step with the scaled masses" in r.stderr, r.stderr
     from dfem.io.history import read_history_csv
 
     h = read_history_csv(out / "history.csv")
