@@ -344,6 +344,7 @@ def figures(results: dict, out: Path) -> None:
 
 def report(results: dict) -> str:
     st, ck = results["studies"], results["checks"]
+    ds, ucs = _ds([]), _ucs_scene([])
     lines = ["# dfem reproduction of the seed paper's studies", ""]
     lines.append(
         f"Made by `dfem paper{' --quick' if results['quick'] else ''}` in"
@@ -351,7 +352,13 @@ def report(results: dict) -> str:
         " tensile strength 1.1 MPa, kn = 40 GPa/m, ks = 20 GPa/m, aperture 0.1 mm, 7 mm"
         " blocks); 30° for sections 6-8. dfem's choices where the paper is silent: Poisson's"
         " ratio 0.2, density 1200 kg/m³, direct shear specimen 100 x 50 mm, UCS specimen"
-        " 50 x 100 mm, zone size 2.5 mm, the shear box and platens of the templates."
+        " 50 x 100 mm, the shear box and platens of the templates"
+        + ("." if results["quick"] else
+           "; numerical settings of the example scenes: direct shear"
+           f" {ds.mesh.zone_size * 1e3:g} mm zones at {ds.test.shear_velocity:g} m/s to"
+           f" {ds.test.max_shear_displacement * 1e3:g} mm, UCS {ucs.mesh.zone_size * 1e3:g} mm"
+           f" zones at {ucs.test.platen_velocity:g} m/s, {ds.tessellation.iterations} Lloyd"
+           f" steps, mass scaling {'on' if ds.solver.mass_scaling else 'off'}.")
     )
     if results["quick"]:
         lines += [
