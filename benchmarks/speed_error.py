@@ -41,12 +41,15 @@ REF = {"ds": {"mesh.zone_size": REF_ZONE, "test.shear_velocity": 0.01},
 
 DS_CASES = {f"ds_k{k:g}_{sn / 1e6:g}MPa": (k, sn)
             for k in (0.0, 0.5) for sn in (0.3e6, 1.2e6, 2.4e6)}
-#: the cases the knobs are swept on (one direct shear case and the UCS)
-KNOB_CASES = ("ds_k0.5_1.2MPa", "ucs")
+#: the cases the knobs are swept on: the direct shear case farthest from the reference at
+#: the defaults (jointed, low normal stress) and the UCS. The sweep on ds_k0.5_1.2MPa around
+#: the earlier example (2.5 mm, 0.02 m/s) is in speed_error_2.5mm_0.02.json / .md
+KNOB_CASES = ("ds_k0.5_0.3MPa", "ucs")
 
 #: knob -> (scene key, settings other than the default); the default is the example scene's
 KNOBS = {
-    "zone size [m]": ("mesh.zone_size", [4.0e-3, 1.6e-3]),
+    # (a setting equal to the case's default is skipped: 2.5 mm is the UCS default)
+    "zone size [m]": ("mesh.zone_size", [4.0e-3, 2.5e-3, 1.6e-3]),
     "loading velocity (x default)": ("@velocity", [2.0, 0.5]),
     "damping coefficient": ("solver.damping_coefficient", [0.6, 0.9]),
     "time-step safety": ("solver.time_step_safety", [0.5, 0.95]),
@@ -57,6 +60,26 @@ KNOBS = {
     "band model (outer zone x)": ("@band", [4.0]),
 }
 BAND = {"tessellation.band_width": 0.025, "tessellation.outer": "voronoi"}
+
+#: candidate direct shear defaults (zone size [m], shear velocity [m/s]), run on every direct
+#: shear case: the error of the default must hold at every normal stress and k, not only at
+#: the case the knobs are swept on. (2.5 mm, 0.02 m/s) is the example scene of commit d1a3a55.
+#: A third entry is a local damping coefficient (else the example's).
+CANDIDATES = [(2.5e-3, 0.02), (2.5e-3, 0.04), (2.0e-3, 0.04), (2.0e-3, 0.03), (2.0e-3, 0.02),
+              (2.0e-3, 0.04, 0.9)]
+CANDIDATE_KNOB = "default candidate"
+
+
+def candidate_label(zone: float, velocity: float, damping: float | None = None) -> str:
+    d = "" if damping is None else f", damping {damping:g}"
+    return f"zone {zone * 1e3:g} mm, {velocity:g} m/s{d}"
+
+
+def candidate_sets(zone: float, velocity: float, damping: float | None = None) -> dict:
+    over = {"mesh.zone_size": zone, "test.shear_velocity": velocity}
+    if damping is not None:
+        over["solver.damping_coefficient"] = damping
+    return over
 
 
 def base_scene(case: str):
@@ -76,7 +99,8 @@ def velocity_key(case: str) -> str:
 
 
 def plan(seeds: int, only: set[str], cases: set[str] | None = None,
-         ucs_seeds: int | None = None) -> list[tuple[str, str, str, dict, int]]:
+         ucs_seeds: int | None = None,
+         candidates: list | None = None) -> list[tuple[str, str, str, dict, int]]:
     """(case, knob, label, overrides, seed) of every run."""
     runs = []
     for case in [*DS_CASES, "ucs"]:
@@ -87,6 +111,11 @@ def plan(seeds: int, only: set[str], cases: set[str] | None = None,
             if "defaults" in only or case in KNOB_CASES:
                 runs.append((case, "default", "default", {}, s))
                 runs.append((case, "reference", "reference", ref, s))
+            if "candidates" in only and case != "ucs":
+                runs.append((case, "reference", "reference", ref, s))
+                for cand in CANDIDATES if candidates is None else candidates:
+                    runs.append((case, CANDIDATE_KNOB, candidate_label(*cand),
+                                 candidate_sets(*cand), s))
             if "knobs" in only and case in KNOB_CASES:
                 for knob, (key, values) in KNOBS.items():
                     for v in values:
@@ -96,11 +125,20 @@ def plan(seeds: int, only: set[str], cases: set[str] | None = None,
                         elif key == "@band":
                             if case == "ucs":
                                 continue
-                            over = {**BAND, "mesh.outer_zone_size": v * 2.5e-3}
+                            over = {**BAND,
+                                    "mesh.outer_zone_size": v * base_scene(case).mesh.zone_size}
+                        elif key == "mesh.zone_size" and v == base_scene(case).mesh.zone_size:
+                            continue
                         else:
                             over = {key: v}
                         runs.append((case, knob, f"{v}", over, s))
-    return runs
+    seen, out = set(), []
+    for r in runs:
+        k = run_key(r[0], r[1], r[2], r[4])
+        if k not in seen:
+            seen.add(k)
+            out.append(r)
+    return out
 
 
 def run_key(case, knob, label, seed) -> str:
@@ -121,10 +159,20 @@ def main(argv=None) -> int:
     ap.add_argument("--fresh", action="store_true")
     ap.add_argument("--cases", default="ds,ucs", help="case name prefixes to run")
     ap.add_argument("--ucs-seeds", type=int, default=None, help="seeds of the UCS case")
+    ap.add_argument("--candidates", default=None,
+                    help="indices into CANDIDATES to run (default all), e.g. 2,3")
+    ap.add_argument("--cache", default=str(RESULTS), help="results JSON (read and written)")
+    ap.add_argument("--tables", default=str(TABLES), help="markdown tables written")
+    ap.add_argument("--figure", default=str(FIGURE), help="figure written")
+    ap.add_argument("--knob-cases", default=",".join(KNOB_CASES),
+                    help="cases whose knob tables are written")
     ap.add_argument("--tables-only", action="store_true", help="rewrite tables from the cache")
     a = ap.parse_args(argv)
-    cache = {} if a.fresh or not RESULTS.exists() else json.loads(RESULTS.read_text())
-    runs = plan(a.seeds, set(a.only.split(",")), set(a.cases.split(",")), a.ucs_seeds)
+    results, tables_md = Path(a.cache), Path(a.tables)
+    cache = {} if a.fresh or not results.exists() else json.loads(results.read_text())
+    cands = None if a.candidates is None else \
+        [CANDIDATES[int(i)] for i in a.candidates.split(",")]
+    runs = plan(a.seeds, set(a.only.split(",")), set(a.cases.split(",")), a.ucs_seeds, cands)
     todo = [r for r in runs if run_key(r[0], r[1], r[2], r[4]) not in cache]
     todo.sort(key=lambda r: -cost_guess(r[3]))
     if todo and not a.tables_only:
@@ -148,11 +196,12 @@ def main(argv=None) -> int:
                     "process_cpu_s": r.get("process_cpu_s"),
                     "cycles": r["cycles"], "zones": r["zones"],
                     "peak_reached": r.get("peak_reached"), "time_step": r["time_step"]}
-            RESULTS.write_text(json.dumps(cache, indent=1) + "\n")
+            results.write_text(json.dumps(cache, indent=1) + "\n")
             print(f"  {min(i + step, len(todo))}/{len(todo)} done", flush=True)
-    TABLES.write_text(tables(cache, a.seeds))
-    figure(cache, a.seeds)
-    print(TABLES.read_text())
+    kcases = tuple(a.knob_cases.split(","))
+    tables_md.write_text(tables(cache, a.seeds, kcases))
+    figure(cache, a.seeds, Path(a.figure), kcases)
+    print(tables_md.read_text())
     return 0
 
 
@@ -164,7 +213,7 @@ def _stats(cache, case, knob, label, seeds):
         ref = cache.get(run_key(case, "reference", "reference", s))
         if r is None or ref is None or "error" in r or "error" in ref:
             continue
-        errs.append(abs(r["peak"] / ref["peak"] - 1.0))
+        errs.append(r["peak"] / ref["peak"] - 1.0)
         times.append(r["wall_time_s"])
         cpus.append(r.get("process_cpu_s") or float("nan"))
         cyc.append(r["cycles"])
@@ -172,21 +221,25 @@ def _stats(cache, case, knob, label, seeds):
     if not errs:
         return None
     n = len(errs)
-    return {"error": sum(errs) / n, "max_error": max(errs), "time": sum(times) / n,
+    # error: mean of |per-seed error|; bias: mean of the signed per-seed errors (what is
+    # left when the run-to-run crack-path scatter of a brittle specimen averages out)
+    return {"error": sum(map(abs, errs)) / n, "max_error": max(map(abs, errs)),
+            "bias": sum(errs) / n, "per_seed": errs, "time": sum(times) / n,
             "cpu": sum(cpus) / n, "cycles": sum(cyc) / n, "peak": sum(peaks) / n, "seeds": n}
 
 
-def tables(cache, seeds) -> str:
+def tables(cache, seeds, knob_cases=KNOB_CASES) -> str:
     out = ["# Speed against error (benchmarks/speed_error.py)", "",
            "Error = |peak / reference peak - 1| per Voronoi seed, mean (max) over the seeds; "
+           "bias = the mean of the signed per-seed errors; "
            "time = loop time per run (`wall_time_s`, two runs side by side on the 2 cores, "
            "other work on the machine too); CPU = the run's process CPU seconds (set-up, "
            "loop and outputs; what the run costs whatever else shares the cores); the "
            "speed-up is the ratio of CPU seconds.", "",
            "## Template defaults against the converged reference", "",
-           "| case | default peak [MPa] | reference peak [MPa] | error mean (max) | "
+           "| case | default peak [MPa] | reference peak [MPa] | error mean (max) | bias | "
            "default time / CPU [s] | reference time / CPU [s] | speed-up (CPU) | seeds |",
-           "|---|---|---|---|---|---|---|---|"]
+           "|---|---|---|---|---|---|---|---|---|"]
     for case in [*DS_CASES, "ucs"]:
         d = _stats(cache, case, "default", "default", seeds)
         r = _stats(cache, case, "reference", "reference", seeds)
@@ -194,13 +247,37 @@ def tables(cache, seeds) -> str:
             continue
         out.append(f"| {case} | {d['peak'] * 1e-6:.3f} | {r['peak'] * 1e-6:.3f} | "
                    f"{100 * d['error']:.2f} % ({100 * d['max_error']:.2f} %) | "
+                   f"{100 * d['bias']:+.2f} % | "
                    f"{d['time']:.1f} / {d['cpu']:.1f} | {r['time']:.1f} / {r['cpu']:.1f} | "
                    f"{r['cpu'] / d['cpu']:.1f}x | {d['seeds']} |")
-    for case in KNOB_CASES:
+    cand = []
+    for cnd in CANDIDATES:
+        for case in DS_CASES:
+            c = _stats(cache, case, CANDIDATE_KNOB, candidate_label(*cnd), seeds)
+            r = _stats(cache, case, "reference", "reference", seeds)
+            if c is None or r is None:
+                continue
+            seeds_txt = ", ".join(f"{100 * e:+.2f}" for e in c["per_seed"])
+            cand.append(f"| {candidate_label(*cnd)} | {case} | {c['peak'] * 1e-6:.3f} | "
+                        f"{r['peak'] * 1e-6:.3f} | {100 * c['error']:.2f} % "
+                        f"({100 * c['max_error']:.2f} %) | {100 * c['bias']:+.2f} % | "
+                        f"{seeds_txt} | {c['cpu']:.1f} | {r['cpu']:.1f} | "
+                        f"{r['cpu'] / c['cpu']:.1f}x | {c['seeds']} |")
+    if cand:
+        out += ["", "## Candidate direct shear defaults on every case", "",
+                "Zone size and shear velocity together, on every direct shear case (the "
+                "reference as above: 1.6 mm zones, 0.01 m/s).", "",
+                "| candidate | case | peak [MPa] | reference peak [MPa] | error mean (max) | "
+                "bias | per seed [%] | CPU [s] | reference CPU [s] | speed-up (CPU) | seeds |",
+                "|---|---|---|---|---|---|---|---|---|---|---|", *cand]
+    for case in knob_cases:
         out += ["", f"## Knobs, one at a time: {case}", "",
                 "| knob | setting | peak [MPa] | error mean (max) | time / CPU [s] | cycles |",
                 "|---|---|---|---|---|---|"]
-        d = _stats(cache, case, "default", "default", seeds)
+        # the default over the same seeds as the knob runs (which may be fewer)
+        ks = max([int(k.split("|")[3]) for k in cache
+                  if k.startswith(case + "|") and k.split("|")[1] in KNOBS] or [seeds])
+        d = _stats(cache, case, "default", "default", min(seeds, ks))
         if d:
             out.append(f"| (template default) | - | {d['peak'] * 1e-6:.3f} | "
                        f"{100 * d['error']:.2f} % ({100 * d['max_error']:.2f} %) | "
@@ -219,15 +296,17 @@ def tables(cache, seeds) -> str:
     return "\n".join(out) + "\n"
 
 
-def figure(cache, seeds) -> None:
+def figure(cache, seeds, path: Path = FIGURE, knob_cases=KNOB_CASES) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, len(KNOB_CASES), figsize=(11, 4.5), dpi=130)
-    for ax, case in zip(axes, KNOB_CASES, strict=True):
-        d = _stats(cache, case, "default", "default", seeds)
+    fig, axes = plt.subplots(1, len(knob_cases), figsize=(11, 4.5), dpi=130, squeeze=False)
+    for ax, case in zip(axes[0], knob_cases, strict=True):
+        ks = max([int(k.split("|")[3]) for k in cache
+                  if k.startswith(case + "|") and k.split("|")[1] in KNOBS] or [seeds])
+        d = _stats(cache, case, "default", "default", min(seeds, ks))
         if d:
             ax.plot(d["cpu"], max(100 * d["error"], 1e-3), "k*", ms=14, label="default")
         for knob, (_, values) in KNOBS.items():
@@ -246,8 +325,8 @@ def figure(cache, seeds) -> None:
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=7)
     fig.tight_layout()
-    FIGURE.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(FIGURE)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
     plt.close(fig)
 
 
