@@ -25,7 +25,6 @@ k and seed. Writes ``benchmarks/results/band_model.json``.
 from __future__ import annotations
 
 import argparse
-import tomllib
 import json
 import os
 import platform
@@ -34,6 +33,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import tomllib
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -187,8 +187,29 @@ def markdown(report: dict) -> str:
     return "\n".join(out)
 
 
+#: per-cycle loop CPU per zone and per contact [ns]: the least-squares fit over the 30 runs
+#: of benchmarks/results/band_model.json (docs/performance.md, "Band model")
+NS_PER_ZONE, NS_PER_CONTACT = 29.0, 44.0
+
+
+def cost_model(report: dict) -> str:
+    """Speed-up of each band row over its full model from the counted zones, contacts and
+    cycles alone (free of the machine's timing noise)."""
+    def cost(r):
+        return (NS_PER_ZONE * r["zones"] + NS_PER_CONTACT * r["contacts"]) * r["cycles"]
+
+    full = {r["case"]: r for r in report["rows"] if r["band_width_H"] is None}
+    out = ["| case | setting | speed-up (cost model) |", "|---|---|---:|"]
+    for r in report["rows"]:
+        if r["band_width_H"] is not None:
+            out.append(f"| {r['case']} | {r['setting']} | "
+                       f"{cost(full[r['case']]) / cost(r):.2f} |")
+    return "\n".join(out)
+
+
 if __name__ == "__main__":
-    if len(sys.argv) == 3 and sys.argv[1] == "--markdown":
-        print(markdown(json.loads(Path(sys.argv[2]).read_text())))
+    if len(sys.argv) == 3 and sys.argv[1] in ("--markdown", "--cost-model"):
+        fn = markdown if sys.argv[1] == "--markdown" else cost_model
+        print(fn(json.loads(Path(sys.argv[2]).read_text())))
     else:
         main()

@@ -228,6 +228,14 @@ def _stats(cache, case, knob, label, seeds):
             "cpu": sum(cpus) / n, "cycles": sum(cyc) / n, "peak": sum(peaks) / n, "seeds": n}
 
 
+def _knob_seeds(cache, case, seeds) -> int:
+    """Seeds 1..n of the case's knob runs (at most ``seeds``): the default row of a knob
+    table is averaged over the same seeds as the knobs, which may be fewer."""
+    ks = [int(k.split("|")[3]) for k in cache
+          if k.startswith(case + "|") and k.split("|")[1] in KNOBS]
+    return min(seeds, max(ks)) if ks else seeds
+
+
 def tables(cache, seeds, knob_cases=KNOB_CASES) -> str:
     out = ["# Speed against error (benchmarks/speed_error.py)", "",
            "Error = |peak / reference peak - 1| per Voronoi seed, mean (max) over the seeds; "
@@ -274,10 +282,7 @@ def tables(cache, seeds, knob_cases=KNOB_CASES) -> str:
         out += ["", f"## Knobs, one at a time: {case}", "",
                 "| knob | setting | peak [MPa] | error mean (max) | time / CPU [s] | cycles |",
                 "|---|---|---|---|---|---|"]
-        # the default over the same seeds as the knob runs (which may be fewer)
-        ks = max([int(k.split("|")[3]) for k in cache
-                  if k.startswith(case + "|") and k.split("|")[1] in KNOBS] or [seeds])
-        d = _stats(cache, case, "default", "default", min(seeds, ks))
+        d = _stats(cache, case, "default", "default", _knob_seeds(cache, case, seeds))
         if d:
             out.append(f"| (template default) | - | {d['peak'] * 1e-6:.3f} | "
                        f"{100 * d['error']:.2f} % ({100 * d['max_error']:.2f} %) | "
@@ -304,9 +309,7 @@ def figure(cache, seeds, path: Path = FIGURE, knob_cases=KNOB_CASES) -> None:
 
     fig, axes = plt.subplots(1, len(knob_cases), figsize=(11, 4.5), dpi=130, squeeze=False)
     for ax, case in zip(axes[0], knob_cases, strict=True):
-        ks = max([int(k.split("|")[3]) for k in cache
-                  if k.startswith(case + "|") and k.split("|")[1] in KNOBS] or [seeds])
-        d = _stats(cache, case, "default", "default", min(seeds, ks))
+        d = _stats(cache, case, "default", "default", _knob_seeds(cache, case, seeds))
         if d:
             ax.plot(d["cpu"], max(100 * d["error"], 1e-3), "k*", ms=14, label="default")
         for knob, (_, values) in KNOBS.items():

@@ -255,7 +255,6 @@ def test_outer_coarse_merges_groups_of_outer_blocks():
     blocks merge in groups into bonded blocks of about outer_edge_length (default 2 L)."""
     bw = f"tessellation.band_width={0.3 * H}"
     full = tessellate_scene(scene())
-    vor = scene(bw, 'tessellation.outer="voronoi"')
     coarse = scene(bw, 'tessellation.outer="coarse"')
     whole = scene(bw, 'tessellation.outer="whole"')
     tc = tessellate_scene(coarse)
@@ -289,7 +288,6 @@ def test_outer_coarse_merges_groups_of_outer_blocks():
     from dfem.build import block_zone_sizes
 
     assert set(np.round(block_zone_sizes(coarse, tc) / coarse.mesh.zone_size, 12)) == {1.0, 4.0}
-    assert vor.tessellation.outer == "voronoi"
 
 
 # --------------------------------------------------------------------------- a short run

@@ -55,7 +55,7 @@ from itertools import chain
 
 import numpy as np
 import shapely
-from scipy.spatial import Voronoi
+from scipy.spatial import Voronoi, cKDTree
 
 from dfem.errors import DfemInputError
 from dfem.geometry._lloyd import HEX_AREA, _frame, _generators, _lloyd
@@ -352,7 +352,7 @@ def tessellate(region, edge_length, *, iterations=100, seed=1, joints=(), kind="
             C, cfixed = _generators(reg, Lc, [], crng, eps)
             C = _lloyd(C, cfixed, reg, iterations, Lc)
             cent = np.array([sub.xy[sub.faces[f]].mean(axis=0) for f in out]).reshape(-1, 2)
-            near = np.argmin(((cent[:, None, :] - C[None, :, :]) ** 2).sum(axis=2), axis=1)
+            near = cKDTree(C).query(cent)[1]
             groups = {f: int(g) for f, g in zip(out, near, strict=True)}
         sub.merge_outside(out, groups)
     return sub.to_tessellation(reg_xy, joints, seed, L)

@@ -151,7 +151,7 @@ def run_paper(
     if want("block_size"):
         sizes = (0.010, 0.014) if quick else (0.005, 0.007, 0.009, 0.011)
         # the zones scale with the blocks: the example's zone size / edge length
-        ex = load_scene(EXAMPLES / "direct_shear.toml")
+        ex = _ds([])
         zone_per_edge = ex.mesh.zone_size / ex.tessellation.edge_length
         results["studies"]["block_size"] = [
             env(
