@@ -42,6 +42,13 @@ class _Body:
     servo: ServoSpec | None = None
 
 
+#: default integral time of a servo, in steps, times its gain factor a: against the stiffness
+#: the gain was sized for, the discrete PI loop is critically damped at 4 / a steps and
+#: overshoots below; 8 / a (40 steps at a = 0.2) keeps a factor 2 of margin, as a = 0.2 does
+#: for the proportional part (docs/theory.md, "Servo")
+SERVO_INTEGRAL_FACTOR = 8.0
+
+
 class ModelBuilder:
     """Collects blocks, bodies, boundary conditions and ties; :meth:`finalize` -> Model."""
 
@@ -211,7 +218,7 @@ class ModelBuilder:
 
     def servo_body(self, body: int, dof: str, stress: float, area: float, *, push: float = -1,
                    gain: float | None = None, gain_factor: float = 0.2,
-                   max_speed: float = np.inf) -> None:
+                   max_speed: float = np.inf, integral_steps: float | None = None) -> None:
         """Servo-control a body DOF to hold ``stress`` [Pa] over ``area`` [m^2/m].
 
         ``push`` = +1 or -1 is the direction the body pushes the specimen along ``dof``
@@ -224,7 +231,13 @@ class ModelBuilder:
         require(np.isfinite(area) and area > 0, "servo.area", area, "must be > 0 [m^2/m]")
         require(push in (-1, 1), "servo.push", push, "+1 or -1")
         require(0 < gain_factor < 1, "servo.gain_factor", gain_factor, "must lie in (0, 1)")
-        b.servo = ServoSpec(d[0], float(push * stress * area), gain, gain_factor, max_speed)
+        if integral_steps is None:
+            integral_steps = SERVO_INTEGRAL_FACTOR / gain_factor
+        require(np.isfinite(integral_steps) and (integral_steps == 0 or integral_steps >= 1),
+                "servo.integral_steps", integral_steps,
+                "0 (proportional only) or a number of steps >= 1")
+        b.servo = ServoSpec(d[0], float(push * stress * area), gain, gain_factor, max_speed,
+                            float(integral_steps))
         b.mode[d[0]] = 2
 
     # ----------------------------------------------------------------- springs

@@ -90,6 +90,13 @@ class ServoSpec:
     With ``gain=None`` the solver picks ``gain = gain_factor / (k_body dt)``, k_body the
     stiffness attached to the body; ``k gain dt < 1`` makes the discrete force error decay
     monotonically, and ``gain_factor`` < 1 leaves margin for the specimen's own dynamics.
+
+    ``integral_steps`` (> 0) adds integral action: the proportional velocity is also summed,
+    divided by ``integral_steps``, every step, and the sum is added to the body's velocity
+    (a PI controller with integral time ``integral_steps * dt``). A proportional servo
+    holding a specimen that dilates at rate ``v`` lags by ``v / gain`` in force; the
+    integral removes that lag for a steady rate (docs/theory.md, "Servo").
+    ``integral_steps = 0`` is the proportional servo alone.
     """
 
     dof: int
@@ -97,3 +104,4 @@ class ServoSpec:
     gain: float | None = None
     gain_factor: float = 0.2
     max_speed: float = np.inf
+    integral_steps: float = 0.0

@@ -21,6 +21,7 @@ from dfem.errors import DfemInputError, InstabilityError, require
 from dfem.fem import zone_stress
 from dfem.kernels import step as ks
 
+SERVO_COLUMNS = ks.SERVO_COLUMNS
 DAMPING_KINDS = {"none": ks.DAMP_NONE, "local": ks.DAMP_LOCAL, "viscous": ks.DAMP_VISCOUS}
 
 #: Zones below which the serial kernel is used even with several threads. Measured with
@@ -192,27 +193,57 @@ class Solver:
                 "no stiffness to set the time step: give dt= or attach springs")
         self.dt = float(dt)
         self.info["dt"] = self.dt
-        self._servo = np.zeros((m.body_count, 4))
+        self._build_servo(k)
+
+    def _build_servo(self, k, keep_target: bool = False) -> None:
+        """The servo table the kernel reads: (dof, target force, gain, max speed,
+        1 / integral steps, integral velocity, target stiffness, reference position).
+
+        The integral velocity is the PI servo's state, written by the kernel and kept here;
+        ``keep_target`` keeps the current target forces too (else the ServoSpec's)."""
+        m = self.model
+        old = getattr(self, "_servo", None)
+        servo = np.zeros((m.body_count, SERVO_COLUMNS))
+        if old is not None and old.shape == servo.shape:
+            servo[:, 5] = old[:, 5]
+        stiff = getattr(self, "_servo_stiffness", {})
         for b, sv in enumerate(m.body_servo):
             if sv is None:
                 continue
-            kb = k[m.body_nodes(b)].sum()
+            kt, q0 = stiff.get(b, (0.0, 0.0))
+            # the loop sees the stiffness on the body plus the target's own (a constant
+            # normal stiffness test moves its target with the body)
+            kb = k[m.body_nodes(b)].sum() + abs(kt)
             gain = sv.gain
             if gain is None:
                 # no stiffness yet (contacts are attached after the solver is made): the
                 # servo waits with gain 0 until add_stiffness_contribution gives it some
                 gain = sv.gain_factor / (kb * self.dt) if kb > 0 else 0.0
-            self._servo[b] = (sv.dof, sv.target_force, gain, sv.max_speed)
-        self.info["servo_gain"] = self._servo[:, 2].copy()
+            target = old[b, 1] if keep_target and old is not None else sv.target_force
+            servo[b] = (sv.dof, target, gain, sv.max_speed,
+                        1.0 / sv.integral_steps if sv.integral_steps > 0 else 0.0,
+                        servo[b, 5], kt, q0)
+        self._servo = servo
+        self.info["servo_gain"] = servo[:, 2].copy()
+
+    def set_servo_stiffness(self, body: int, stiffness: float, position: float) -> None:
+        """Let ``body``'s servo target move with the body: target force + ``stiffness`` x
+        (q - ``position``) [N/m per m], q the servo DOF, never past zero (a platen does not
+        pull). A constant normal stiffness test: stiffness = push x k_n x area. The gain is
+        re-sized for the body's stiffness plus this one."""
+        require(0 <= body < self.model.body_count and self.model.body_servo[body] is not None,
+                "servo.body", body, "a rigid body with a servo")
+        require(np.isfinite(stiffness), "servo.stiffness", stiffness, "a finite number")
+        self._servo_stiffness = {**getattr(self, "_servo_stiffness", {}),
+                                 body: (float(stiffness), float(position))}
+        self._build_servo(self.node_stiffness(), keep_target=True)
 
     def set_servo_target(self, body: int, force: float) -> None:
         """Change the target force [N/m] of ``body``'s servo (signed as
         ``ModelBuilder.servo_body`` makes it: push x stress x area) for the next steps."""
         require(0 <= body < self.model.body_count and self.model.body_servo[body] is not None,
                 "servo.body", body, "a rigid body with a servo")
-        servo = self._servo.copy()  # the kernels get it read-only
-        servo[body, 1] = float(force)
-        self._servo = servo
+        self._servo[body, 1] = float(force)
 
     # ------------------------------------------------------------------ histories
     def add_history(self, name: str, probe=None) -> None:
@@ -291,7 +322,7 @@ class Solver:
         nodes = (state.node_x, state.node_v, state.node_f, self._work[0], self._work[1],
                  m.node_fe, _ro(self.node_mass), m.node_mode, m.node_vpres)
         bodies = (state.body_q, state.body_v, state.body_f, m.body_mass, m.body_inertia,
-                  m.body_fe, m.body_mode, m.body_vpres, _ro(self._servo), m.body_node_ptr,
+                  m.body_fe, m.body_mode, m.body_vpres, self._servo, m.body_node_ptr,
                   m.slave_r)
         springs = (m.spring_a, m.spring_b, m.spring_k, m.spring_rest, m.spring_anchor)
         loads = (m.seg_nodes, m.seg_pressure)

@@ -202,3 +202,50 @@ def test_servo_holds_platen_stress():
            gain=float(solver.info["servo_gain"][0]))
     assert err_f < 1e-3 and err_s < 1e-3  # settled to 0.1% of the target
     assert np.all(np.isfinite(fy)) and fy.max() < 1.5 * sigma * w  # no wild overshoot
+
+
+def _rising_block_servo(v: float, integral_steps: float | None):
+    """The servo platen of test_servo_holds_platen_stress on a block whose base rises at
+    ``v``: the platen has to retreat at ``v`` to hold the stress, as a shear-box platen does
+    over a dilating specimen."""
+    mat = rock()
+    w, h = 1.0, 2.0
+    x, t = gmsh_rect(w, h, 0.25)
+    mesh = rect_blockmesh(x, t, w, h)
+    b = ModelBuilder()
+    b.add_blocks(mesh, material=mat)
+    bottom = b.nodes_where(lambda x, y: y < 1e-9)
+    b.set_velocity(bottom, y=v)
+    b.fix(bottom[:1], "x")
+    platen = b.add_rigid([(0, h), (w, h), (w, h + 0.2), (0, h + 0.2)], density=7800.0)
+    for i in b.nodes_where(lambda x, y: y > h - 1e-9):
+        b.add_spring(int(i), b.rigid_point(platen, mesh.node_x[i]), stiffness=mat.young_modulus)
+    b.fix_body(platen, "xr")
+    b.servo_body(platen, "y", stress=3e6, area=w, push=-1, integral_steps=integral_steps)
+    model = b.finalize()
+    return model, Solver(model)
+
+
+def test_pi_servo_removes_the_lag_of_a_retreating_platen():
+    """A proportional servo lags a steadily retreating specimen by v / gain in force; the
+    default PI servo (integral time 8 / gain factor = 40 steps) holds the target."""
+    sigma, w = 3e6, 1.0
+    _, probe = _rising_block_servo(0.0, 0)
+    g = float(probe.info["servo_gain"].max())
+    v = 0.05 * sigma * w * g  # a lag of 5 % of the target for the proportional servo
+    errs = {}
+    for name, ti in (("P", 0), ("PI", None)):
+        model, solver = _rising_block_servo(v, ti)
+        state = model.state()
+        solver.add_history("fy", "body_fy:0")
+        solver.run(state, 40_000, history_every=200)
+        fy = np.asarray(solver.history["fy"])
+        errs[name] = float(fy[-50:].mean() / (sigma * w) - 1)  # the last 10,000 steps
+        assert np.all(np.isfinite(fy))
+    report("servo_pi_lag", p_error=errs["P"], pi_error=errs["PI"], predicted_p=0.05)
+    # P: the lag v / gain (the base rises into the platen, which lags: + 5 % in force);
+    # 2 % of the 5 % lag allows for the block's residual vibration in the last 10,000 steps
+    assert errs["P"] == pytest.approx(0.05, rel=0.02)  # pressed harder: it lags behind
+    # PI: under 1 % of the proportional lag (5e-4 of the target); the integral removes a
+    # steady lag entirely, the rest is the same residual vibration
+    assert abs(errs["PI"]) < 5e-4

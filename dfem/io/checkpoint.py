@@ -25,7 +25,8 @@ import numpy as np
 from dfem.errors import DfemInputError
 
 FORMAT = "dfem-checkpoint"
-VERSION = 1
+#: 2: the servo table gained the PI state and the constant-stiffness target (8 columns)
+VERSION = 2
 KEEP = 2  #: checkpoints kept in the folder
 SUBDIR = "checkpoints"
 

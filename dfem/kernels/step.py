@@ -27,6 +27,9 @@ from dfem.kernels.contacts import contacts_pending
 from dfem.kernels.interactions import interaction_forces, pressure_forces
 from dfem.kernels.zones import zone_force_one, zone_forces_scatter
 
+#: columns of the servo table (bodies_update)
+SERVO_COLUMNS = 8
+
 # indices into the ``energy`` accumulator array
 E_STRAIN = 0  # strain energy of the zones at t [J/m]
 E_KIN_HALF = 1  # kinetic energy at t + dt/2 [J/m]
@@ -283,8 +286,11 @@ def bodies_update(bodies, node_x, node_v, node_fc, node_fl, node_fe, dt, dkind, 
 
     ``bodies = (body_q, body_v, body_f, body_mass, body_inertia, body_fe, body_mode,
     body_vpres, body_servo, body_node_ptr, slave_r)``; ``body_mode`` (nb, 3) is 0 free,
-    1 prescribed velocity, 2 servo; ``body_servo`` (nb, 4) = (dof, target force [N/m],
-    gain [m/s per N/m], max speed [m/s]); ``slave_r`` (ns, 2) [m] slaved-node offsets from
+    1 prescribed velocity, 2 servo; ``body_servo`` (nb, SERVO_COLUMNS) = (dof, target force
+    [N/m], gain [m/s per N/m], max speed [m/s], 1 / integral steps, integral velocity [m/s],
+    target stiffness [N/m per m], reference position [m]); the integral velocity (the PI
+    servo's state) is written here; the target is ``F0 + k (q - q0)``, not past zero;
+    ``slave_r`` (ns, 2) [m] slaved-node offsets from
     the centroid at theta = 0; slaved nodes of body b are ``n_def + body_node_ptr[b] ...``.
     """
     (body_q, body_v, body_f, body_mass, body_inertia, body_fe, body_mode, body_vpres,
@@ -327,9 +333,15 @@ def bodies_update(bodies, node_x, node_v, node_fc, node_fl, node_fe, dt, dkind, 
             mode = body_mode[b, d]
             vp = body_vpres[b, d]
             if mode == 2:
-                vp = body_servo[b, 2] * (body_servo[b, 1] + body_f[b, d])
+                ft = body_servo[b, 1] + body_servo[b, 6] * (body_q[b, d] - body_servo[b, 7])
+                if ft * body_servo[b, 6] < 0.0:
+                    ft = 0.0  # a constant-stiffness target does not turn into a pull
+                vprop = body_servo[b, 2] * (ft + body_f[b, d])
                 vmax = body_servo[b, 3]
-                vp = min(max(vp, -vmax), vmax)
+                vint = body_servo[b, 5] + vprop * body_servo[b, 4]
+                vint = min(max(vint, -vmax), vmax)  # no wind-up beyond the speed limit
+                body_servo[b, 5] = vint
+                vp = min(max(vprop + vint, -vmax), vmax)
             v = body_v[b, d]
             vn, fd, fr = dof_update(m, v, body_f[b, d], 1 if mode != 0 else 0, vp, dt, dkind,
                                     alpha, cvisc)

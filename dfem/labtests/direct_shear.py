@@ -119,11 +119,6 @@ def build(scene: Scene) -> LabTest:
             return float(t.normal_stress)
         return max(t.normal_stress + kcns * (float(st.body_q[p, 1]) - ref["y_p0"]), 0.0)
 
-    def control(st):
-        # the servo's target follows the dilation, set before every chunk of
-        # history_every steps (the servo itself acts every step)
-        solver.set_servo_target(p, -cns_target(st) * W)  # push = -1: the platen pushes down
-
     dmax = t.max_shear_displacement
 
     def prepare(st):
@@ -151,6 +146,10 @@ def build(scene: Scene) -> LabTest:
         upper = m.node_x0[: m.deformable_node_count, 1] > ys
         nv[free_x & upper, 0] = v
         solver.model = m.with_controls(body_vpres=vp, node_vpres=nv)
+        if kcns is not None:
+            # constant normal stiffness: the servo's target follows the platen every step,
+            # sigma_n0 + k_n (y - y0) (push = -1: the platen pushes down)
+            solver.set_servo_stiffness(p, -kcns * W, ref["y_p0"])
 
     def stop(rows):
         return rows[-1]["shear_displacement"] >= dmax
@@ -194,7 +193,6 @@ def build(scene: Scene) -> LabTest:
         loading_velocity=v,
         setup_time_s=t_setup,
         prepare=prepare,
-        control=None if kcns is None else control,
         info={"box_gap": gap, "shear_plane_y": ys},
         stage=ref,
     )
