@@ -80,6 +80,43 @@ class BlockMesh:
     def node_block(self) -> np.ndarray:
         return np.repeat(np.arange(self.block_count), np.diff(self.block_node_start))
 
+    def subset(self, keep) -> tuple[BlockMesh, np.ndarray]:
+        """The blocks where ``keep`` (bool, one per block) is true, renumbered, with the
+        interfaces and specimen-boundary segments among them; and the (n,) map from this
+        mesh's nodes to the subset's (-1 for nodes of dropped blocks)."""
+        keep = np.asarray(keep, bool)
+        if keep.shape != (self.block_count,):
+            raise ValueError(f"keep needs one flag per block ({self.block_count})")
+        nb_node = self.node_block()
+        nmask = keep[nb_node]
+        node_map = np.full(self.node_count, -1, np.int64)
+        node_map[nmask] = np.arange(int(nmask.sum()))
+        zmask = keep[self.zone_block()]
+        kept = np.flatnonzero(keep)
+        nstart = np.concatenate([[0], np.cumsum(np.diff(self.block_node_start)[kept])])
+        zstart = np.concatenate([[0], np.cumsum(np.diff(self.block_zone_start)[kept])])
+        ik = keep[self.iface_blocks].all(axis=1) if len(self.iface_blocks) else \
+            np.zeros(0, bool)
+        block_map = np.full(self.block_count, -1, np.int64)
+        block_map[kept] = np.arange(len(kept))
+        bk = nmask[self.bnd_nodes].all(axis=1) if len(self.bnd_nodes) else np.zeros(0, bool)
+        sub = BlockMesh(
+            node_x=self.node_x[nmask],
+            zone_nodes=node_map[self.zone_nodes[zmask]],
+            block_node_start=nstart.astype(np.int64),
+            block_zone_start=zstart.astype(np.int64),
+            block_loops=[node_map[np.asarray(self.block_loops[b])] for b in kept],
+            iface_nodes=node_map[self.iface_nodes[ik]].reshape(-1, 4),
+            iface_blocks=block_map[self.iface_blocks[ik]].reshape(-1, 2),
+            iface_kind=self.iface_kind[ik],
+            iface_joint=self.iface_joint[ik],
+            iface_dzmin=self.iface_dzmin[ik],
+            bnd_nodes=node_map[self.bnd_nodes[bk]].reshape(-1, 2),
+            bnd_edge=self.bnd_edge[bk],
+            block_tag=None if self.block_tag is None else self.block_tag[kept],
+        )
+        return sub, node_map
+
     @staticmethod
     def from_blocks(blocks: list[tuple[np.ndarray, np.ndarray]]) -> BlockMesh:
         """Build a BlockMesh (without interfaces) from per-block ``(node_x, triangles)``.

@@ -73,8 +73,9 @@ class TessellationSpec(_Strict):
     #: outside the band: "voronoi" (the default with a band) = the Voronoi blocks and their
     #: flaws kept, zoned by mesh.outer_zone_size (default 4 x mesh.zone_size); "whole" = merged
     #: into whole elastic blocks (faster, but 9-19 % off the full model's peak); "coarse" =
-    #: merged into coarser bonded blocks of about tessellation.outer_edge_length
-    outer: Literal["whole", "voronoi", "coarse"] | None = None
+    #: merged into coarser bonded blocks of about tessellation.outer_edge_length; "rigid" =
+    #: the Voronoi blocks and their flaws kept, each block a rigid body (no zones)
+    outer: Literal["whole", "voronoi", "coarse", "rigid"] | None = None
     #: mean edge length [m] of the coarse blocks outside the band (outer = "coarse" only;
     #: default 2 x edge_length)
     outer_edge_length: Pos | None = None

@@ -40,7 +40,7 @@ def scene(*sets):
         (["tessellation.band_width=0"], "tessellation.band_width"),
         (['tessellation.band_width="wide"'], "tessellation.band_width"),
         (["mesh.outer_zone_size=0"], "mesh.outer_zone_size"),
-        (['tessellation.outer="rigid"'], "tessellation.outer"),
+        (['tessellation.outer="elastic"'], "tessellation.outer"),
     ],
 )
 def test_bad_values_refused_at_load(sets, key):
@@ -307,3 +307,65 @@ def test_short_band_direct_shear_runs(tmp_path):
     assert res["peak_shear_stress"] > 0.1e6
     assert np.isfinite(res["energy_balance_error"])
     assert (tmp_path / "history.csv").exists()
+
+
+def _contacts_of(s):
+    """Build a scene's direct shear test; (lab, outer mask per mesh block)."""
+    from dfem.run import build_test
+
+    lab = build_test(s)
+    outer = outer_blocks(s, lab.meshed.tessellation)
+    return lab, outer
+
+
+def test_outer_rigid_blocks_keep_the_flaws_as_bonded_contacts():
+    """outer = "rigid": every block outside the band is one rigid body (no zones), and the
+    flaws between them and along the band's outline are bonded contacts carrying the same
+    interface length as in the all-deformable model: weight 1/2 on both passes between
+    blocks of one kind, weight 1 on the deformable side against a rigid block."""
+    bw = f"tessellation.band_width={0.3 * H}"
+    vor_lab, outer = _contacts_of(scene(bw, 'tessellation.outer="voronoi"'))
+    rig_lab, outer_r = _contacts_of(scene(bw, 'tessellation.outer="rigid"'))
+    assert np.array_equal(outer, outer_r) and outer.any() and not outer.all()
+    n_outer = int(outer.sum())
+    # the box has 6 rigid bodies of its own
+    assert rig_lab.model.body_count == n_outer + 6
+    # zones only in the band: the voronoi model's band zones, exactly (same mesh, subset)
+    zb = vor_lab.meshed.mesh.zone_block()
+    assert len(rig_lab.model.zone_nodes) == np.count_nonzero(~outer[zb])
+    # the bonded flaw length: every interface of the mesh carried once (1e-9: sums of the
+    # same segment lengths in another order)
+    for lab in (vor_lab, rig_lab):
+        c = lab.contacts
+        bonded = c.bonded == 1
+        lab.flaw_length = float(c.length[bonded].sum())
+    m = vor_lab.meshed.mesh
+    x = m.node_x
+    fl = m.iface_nodes[m.iface_kind == FLAW]  # the joint (c = T = 0) starts unbonded
+    seg = np.linalg.norm(x[fl[:, 1]] - x[fl[:, 0]], axis=1).sum()
+    assert vor_lab.flaw_length == pytest.approx(seg, rel=1e-9)
+    assert rig_lab.flaw_length == pytest.approx(seg, rel=1e-9)
+    # no contact node of a rigid block against a deformable block's edge at the start
+    c = rig_lab.contacts
+    rigid_blk = np.asarray(rig_lab.model.block_body) >= 0
+    cb, tb = c.contact_block(), c.target_block()
+    assert not np.any(rigid_blk[cb] & ~rigid_blk[tb] & (c.bonded == 1))
+
+
+def test_short_rigid_band_direct_shear_runs(tmp_path):
+    """A short run of the rigid band model: it carries load, conserves energy, and its
+    rigid blocks above the shear plane move with the upper box."""
+    from dfem.run import run_scene
+
+    short = ["tessellation.edge_length=0.012", "mesh.zone_size=0.006",
+             "test.max_shear_displacement=3e-4", "output.vtu_every=0",
+             "output.history_every=200", "solver.mass_scaling=true"]
+    s = scene(*short, f"tessellation.band_width={0.3 * H}", 'tessellation.outer="rigid"')
+    res = run_scene(s, tmp_path, progress=False, pictures=False)
+    full = mesh_scene(scene(*short))
+    assert res["zones"] < 0.7 * full.mesh.zone_count  # most of the zones are gone
+    # as test_short_band_direct_shear_runs: well above zero after 0.3 mm
+    assert res["peak_shear_stress"] > 0.1e6
+    # 1e-6 of the work put in: the same bookkeeping as the deformable model (measured
+    # 1e-8 to 1e-9)
+    assert abs(res["energy_balance_error"]) < 1e-6

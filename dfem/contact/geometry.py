@@ -62,14 +62,18 @@ def edge_between(et, u: int, v: int) -> int:
     return -1
 
 
-def interface_sides(mesh, offset: int, et, joints=()):
+def interface_sides(mesh, offset, et, joints=(), block_rigid=None):
     """Half-edge contact records of the interfaces of one BlockMesh (both passes).
 
     Parameters
     ----------
     mesh : BlockMesh
-    offset : int, index of the mesh's first node in the model.
+    offset : int, index of the mesh's first node in the model; or an (n,) int array, the
+        model node of each mesh node (a mesh whose blocks became rigid bodies in part).
     et : dict from :func:`edge_tables`.
+    block_rigid : (model blocks,) flags, optional. Across a deformable-rigid interface only
+        the deformable side's nodes carry it, with weight 1; otherwise both passes exist
+        with weight 1/2 each (module docstring).
     joints : sequence of JointSegment-like objects (``.material``, ``.aperture``) indexed
         by ``mesh.iface_joint``; joints without an entry use material "joint", aperture 0.
 
@@ -77,14 +81,26 @@ def interface_sides(mesh, offset: int, et, joints=()):
     -------
     dict of arrays, one row per (node, side): ``node``, ``side`` (1 = the node's backward
     edge, 2 = its forward edge), ``edge`` (target edge of the other block), ``mat_name``
-    (list of str), ``aperture`` [m], ``dzmin`` [m], ``half_len`` [m], ``segment``.
+    (list of str), ``aperture`` [m], ``dzmin`` [m], ``half_len`` [m], ``weight``,
+    ``segment``.
     """
     rows = {k: [] for k in ("node", "side", "edge", "aperture", "dzmin", "half_len",
-                            "segment")}
+                            "weight", "segment")}
     names = []
     x = np.asarray(mesh.node_x)
+    if np.ndim(offset) == 0:
+        node_map = np.arange(mesh.node_count, dtype=np.int64) + int(offset)
+    else:
+        node_map = np.asarray(offset, np.int64)
+        require(node_map.shape == (mesh.node_count,)
+                and bool(np.all(node_map[mesh.iface_nodes] >= 0)),
+                "contacts.meshes", node_map.shape,
+                "one model node per mesh node (every interface node mapped)")
+    rigid = np.zeros(len(et["edge_nodes"]), bool) if block_rigid is None else \
+        np.asarray(block_rigid)[et["edge_block"]] != 0
     for s in range(len(mesh.iface_nodes)):
-        a0, a1, b0, b1 = (int(v) + offset for v in mesh.iface_nodes[s])
+        m0, m1 = int(mesh.iface_nodes[s, 0]), int(mesh.iface_nodes[s, 1])
+        a0, a1, b0, b1 = (int(node_map[v]) for v in mesh.iface_nodes[s])
         kind = int(mesh.iface_kind[s])
         if kind == JOINT:
             j = int(mesh.iface_joint[s])
@@ -101,8 +117,11 @@ def interface_sides(mesh, offset: int, et, joints=()):
         eb = edge_between(et, b0, b1)
         require(ea >= 0 and eb >= 0, "blockmesh.iface_nodes", s,
                 "interface segments must be boundary edges of their blocks")
-        half = 0.5 * float(np.linalg.norm(x[a1 - offset] - x[a0 - offset]))
+        half = 0.5 * float(np.linalg.norm(x[m1] - x[m0]))
         for e_own, e_tgt in ((ea, eb), (eb, ea)):
+            if rigid[e_own] and not rigid[e_tgt]:
+                continue  # the deformable side carries a deformable-rigid interface alone
+            w = 1.0 if rigid[e_tgt] and not rigid[e_own] else 0.5
             p, q = et["edge_nodes"][e_own]
             for node, side in ((p, 2), (q, 1)):  # p starts the edge, q ends it
                 rows["node"].append(int(node))
@@ -111,6 +130,7 @@ def interface_sides(mesh, offset: int, et, joints=()):
                 rows["aperture"].append(ap)
                 rows["dzmin"].append(float(mesh.iface_dzmin[s]))
                 rows["half_len"].append(half)
+                rows["weight"].append(w)
                 rows["segment"].append(s)
                 names.append(name)
     out = {k: np.array(v, dtype=np.int64 if k in ("node", "side", "edge", "segment")

@@ -121,9 +121,14 @@ class Contacts:
         edz = geo.boundary_dzmin(np.asarray(model.zone_nodes), x0, et)
         eb = et["edge_block"]
 
-        rows = []  # (node, side, target edge, mat, aperture, kn, ks, half_len)
+        # a rigid-rigid interface (Voronoi blocks the band model made rigid) takes the
+        # deformable blocks' median constrained modulus for Eq. (7)
+        bmed = float(np.nanmedian(bmod)) if np.isfinite(bmod).any() else math.nan
+        block_rigid = (np.asarray(model.block_body) >= 0).astype(np.int8)
+        rows = []  # (node, side, target edge, mat, aperture, kn, ks, half_len, weight)
         for mesh, off in meshes:
-            r = geo.interface_sides(mesh, int(off), et, joints)
+            r = geo.interface_sides(mesh, off if np.ndim(off) else int(off), et, joints,
+                                    block_rigid)
             for k in range(len(r["node"])):
                 name = r["mat_name"][k]
                 if name not in index:
@@ -133,16 +138,17 @@ class Contacts:
                 law = law_list[index[name]]
                 own = eb[et["node_fwd"][r["node"][k]]]
                 tgt = eb[r["edge"][k]]
-                mod = np.nanmin([bmod[own], bmod[tgt]])
+                pair = [v for v in (bmod[own], bmod[tgt]) if np.isfinite(v)]
+                mod = min(pair) if pair else bmed
                 kn, ks = law.stiffness(mod / r["dzmin"][k])
                 rows.append((r["node"][k], r["side"][k], r["edge"][k], index[name],
-                             r["aperture"][k], kn, ks, r["half_len"][k]))
+                             r["aperture"][k], kn, ks, r["half_len"][k], r["weight"][k]))
         # node home material/stiffness for contacts created later
         nn = model.node_count
         home = np.full((nn, 3), np.nan)
         home[:, 0] = -1
         dlaw = law_list[index[default_material]]
-        for node, _s, _e, mat, _a, kn, ks, _h in rows:
+        for node, _s, _e, mat, _a, kn, ks, _h, _w in rows:
             if home[node, 0] < 0:
                 home[node] = (mat, kn, ks)
         bn = et["bnodes"]
@@ -183,22 +189,24 @@ class Contacts:
         material and aperture into one contact carrying both half-lengths."""
         groups: dict = {}
         eb = self.et["edge_block"]
-        for node, side, edge, mat, ap, kn, ks, half in rows:
+        for node, side, edge, mat, ap, kn, ks, half, w in rows:
             key = (int(node), int(eb[edge]), int(mat), float(ap))
-            g = groups.setdefault(key, [0, edge, 0.0, 0.0, 0.0])
+            g = groups.setdefault(key, [0, edge, 0.0, 0.0, 0.0, 0.0])
             g[0] |= int(side)
             g[2] += half
             g[3] += kn * half
             g[4] += ks * half
+            g[5] += w * half
         n = len(groups)
         while n > self.capacity:
             self._grow()
-        for c, ((node, _b, mat, ap), (side, edge, half, knh, ksh)) in enumerate(groups.items()):
+        for c, ((node, _b, mat, ap), (side, edge, half, knh, ksh, lw)) in \
+                enumerate(groups.items()):
             law = self.laws[mat]
             p = law.params(knh / half, ksh / half)
             bonded = law.has_strength or law.residual_angle != law.friction_angle
             self.ci[c] = (node, edge, mat, -1)
-            self.cp[c] = (*p, ap, 0.5 * half)  # weight 1/2: both passes
+            self.cp[c] = (*p, ap, lw)  # weight 1/2 (both passes) or 1 (against rigid)
             self.cs[c] = 0.0
             self.cs[c, kc.CS_FTIME] = np.nan
             self.cs[c, kc.CS_UN] = ap

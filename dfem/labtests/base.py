@@ -87,8 +87,9 @@ class LabTest:
             "title": self.scene.title,
             "test": self.scene.test.kind,
             "blocks": self.meshed.mesh.block_count,
-            "zones": self.meshed.mesh.zone_count,
-            "nodes": self.meshed.mesh.node_count,
+            # the deformable ones (tessellation.outer = "rigid" makes outer blocks rigid)
+            "zones": int(len(self.model.zone_nodes)),
+            "nodes": int(self.model.deformable_node_count),
             "contacts": int(self.info.get("contacts_at_start", self.contacts.count)),
             "time_step": float(self.solver.dt),
             "loading_velocity": float(self.loading_velocity),
@@ -123,6 +124,34 @@ def platen_contacts(scene: Scene, platens=("bottom", "top")) -> dict:
     return body_contacts(scene, platens, scene.test.platen_friction_angle, "platen")
 
 
+def add_specimen(b, scene: Scene, meshed) -> np.ndarray:
+    """Add the meshed specimen to the builder ``b``: deformable blocks, and with
+    ``tessellation.outer = "rigid"`` the blocks outside the band as rigid bodies (added
+    first, so their slaved nodes come first). Returns the model node of each mesh node
+    (interior nodes of rigid blocks: -1)."""
+    from dfem.build import outer_blocks
+
+    mesh = meshed.mesh
+    if scene.tessellation.outer != "rigid":
+        nodes = b.add_blocks(mesh, elastic(scene))
+        return np.arange(mesh.node_count, dtype=np.int64) + nodes.start
+    outer = outer_blocks(scene, meshed.tessellation)
+    tag = np.arange(mesh.block_count) if mesh.block_tag is None else mesh.block_tag
+    rigid = np.asarray(outer)[tag]
+    sub, sub_map = mesh.subset(~rigid)
+    slaves = np.full(mesh.node_count, -1, np.int64)
+    first = 0
+    for blk in np.flatnonzero(rigid):
+        loop = np.asarray(mesh.block_loops[blk], np.int64)
+        b.add_rigid(mesh.node_x[loop], density=scene.rock.density)
+        slaves[loop] = first + np.arange(len(loop))  # slaved node k of this body
+        first += len(loop)
+    nodes = b.add_blocks(sub, elastic(scene))
+    node_map = np.where(sub_map >= 0, sub_map + nodes.start, -1)
+    n_def = nodes.stop  # the specimen is the only deformable mesh of a template
+    return np.where(slaves >= 0, n_def + slaves, node_map)
+
+
 def build_common(
     scene: Scene,
     add_rigid: Callable,
@@ -140,12 +169,12 @@ def build_common(
     set_threads(scene.solver.threads)
     meshed = mesh_scene(scene)
     b = ModelBuilder()
-    nodes = b.add_blocks(meshed.mesh, elastic(scene))
+    node_map = add_specimen(b, scene, meshed)
     bodies = add_rigid(b, meshed)
     model = b.finalize()
     contacts = Contacts.build(
         model,
-        [(meshed.mesh, nodes.start)],
+        [(meshed.mesh, node_map)],
         {**contact_laws(scene), **(extra_laws or {})},
         joints=meshed.tessellation.joints,
         default_material="flaw",

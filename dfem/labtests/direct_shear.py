@@ -138,6 +138,10 @@ def build(scene: Scene) -> LabTest:
         vp = np.array(m.body_vpres)
         for bid in moving:
             vp[bid, 0] = v
+        # free rigid blocks above the plane (tessellation.outer = "rigid") are damped
+        # relative to the upper box too
+        free_body = np.all(m.body_mode == 0, axis=1) & (m.body_q0[:, 1] > ys)
+        vp[free_body, 0] = v
         # local damping of the specimen above the shear plane acts on its velocity relative
         # to the upper box (free DOFs read node_vpres as their damping reference): a steadily
         # translating half must not be dragged by -alpha |F| sign(v) (docs/theory.md 10.4)
