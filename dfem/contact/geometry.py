@@ -62,7 +62,7 @@ def edge_between(et, u: int, v: int) -> int:
     return -1
 
 
-def interface_sides(mesh, offset, et, joints=(), block_rigid=None):
+def interface_sides(mesh, offset, et, joints=(), block_rigid=None, rigid_segments=None):
     """Half-edge contact records of the interfaces of one BlockMesh (both passes).
 
     Parameters
@@ -74,6 +74,10 @@ def interface_sides(mesh, offset, et, joints=(), block_rigid=None):
     block_rigid : (model blocks,) flags, optional. Across a deformable-rigid interface only
         the deformable side's nodes carry it, with weight 1; otherwise both passes exist
         with weight 1/2 each (module docstring).
+    rigid_segments : dict, optional. For blocks made rigid bodies whose polygon keeps only
+        their corners: ``(min, max)`` of a boundary segment's two mesh nodes -> the model
+        node (a corner) that starts the rigid edge the segment lies on. Such a block's own
+        pass puts its contacts at the two corners of that edge.
     joints : sequence of JointSegment-like objects (``.material``, ``.aperture``) indexed
         by ``mesh.iface_joint``; joints without an entry use material "joint", aperture 0.
 
@@ -92,15 +96,22 @@ def interface_sides(mesh, offset, et, joints=(), block_rigid=None):
         node_map = np.arange(mesh.node_count, dtype=np.int64) + int(offset)
     else:
         node_map = np.asarray(offset, np.int64)
-        require(node_map.shape == (mesh.node_count,)
-                and bool(np.all(node_map[mesh.iface_nodes] >= 0)),
-                "contacts.meshes", node_map.shape,
-                "one model node per mesh node (every interface node mapped)")
+        require(node_map.shape == (mesh.node_count,), "contacts.meshes", node_map.shape,
+                "one model node per mesh node")
+    rseg = rigid_segments or {}
+
+    def side_edge(u, v):
+        c = rseg.get((min(u, v), max(u, v)))
+        if c is not None:
+            return int(et["node_fwd"][c])
+        if node_map[u] < 0 or node_map[v] < 0:
+            return -1
+        return edge_between(et, int(node_map[u]), int(node_map[v]))
+
     rigid = np.zeros(len(et["edge_nodes"]), bool) if block_rigid is None else \
         np.asarray(block_rigid)[et["edge_block"]] != 0
     for s in range(len(mesh.iface_nodes)):
-        m0, m1 = int(mesh.iface_nodes[s, 0]), int(mesh.iface_nodes[s, 1])
-        a0, a1, b0, b1 = (int(node_map[v]) for v in mesh.iface_nodes[s])
+        m0, m1, n0, n1 = (int(v) for v in mesh.iface_nodes[s])
         kind = int(mesh.iface_kind[s])
         if kind == JOINT:
             j = int(mesh.iface_joint[s])
@@ -113,8 +124,8 @@ def interface_sides(mesh, offset, et, joints=(), block_rigid=None):
             name, ap = "flaw", 0.0
         else:
             raise DfemInputError("blockmesh.iface_kind", kind, "FLAW (1) or JOINT (2)")
-        ea = edge_between(et, a0, a1)
-        eb = edge_between(et, b0, b1)
+        ea = side_edge(m0, m1)
+        eb = side_edge(n0, n1)
         require(ea >= 0 and eb >= 0, "blockmesh.iface_nodes", s,
                 "interface segments must be boundary edges of their blocks")
         half = 0.5 * float(np.linalg.norm(x[m1] - x[m0]))

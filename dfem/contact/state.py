@@ -82,9 +82,12 @@ class Contacts:
         Parameters
         ----------
         model : dfem.model.Model
-        meshes : sequence of (BlockMesh, node_offset)
+        meshes : sequence of (BlockMesh, node_offset[, rigid_segments])
             The meshes added to the model builder and the first model node of each
-            (``ModelBuilder.add_blocks`` returns the node range).
+            (``ModelBuilder.add_blocks`` returns the node range), or an array with the
+            model node of each mesh node, and the rigid segments of
+            :func:`dfem.contact.geometry.interface_sides` (the band model's rigid blocks,
+            :func:`dfem.labtests.base.add_specimen`).
         laws : dict name -> ContactLaw (or ``dfem.scene.ContactMaterial`` / dict)
             Must contain "flaw" if any mesh has flaw interfaces and every joint material.
         joints : sequence of JointSegment-like (``.material``, ``.aperture`` [m]) indexed by
@@ -126,9 +129,9 @@ class Contacts:
         bmed = float(np.nanmedian(bmod)) if np.isfinite(bmod).any() else math.nan
         block_rigid = (np.asarray(model.block_body) >= 0).astype(np.int8)
         rows = []  # (node, side, target edge, mat, aperture, kn, ks, half_len, weight)
-        for mesh, off in meshes:
+        for mesh, off, *rseg in meshes:
             r = geo.interface_sides(mesh, off if np.ndim(off) else int(off), et, joints,
-                                    block_rigid)
+                                    block_rigid, rseg[0] if rseg else None)
             for k in range(len(r["node"])):
                 name = r["mat_name"][k]
                 if name not in index:

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from dfem.build import MeshedScene, mesh_scene
+from dfem.errors import require
 from dfem.scene import ContactMaterial, Scene
 
 
@@ -124,32 +125,57 @@ def platen_contacts(scene: Scene, platens=("bottom", "top")) -> dict:
     return body_contacts(scene, platens, scene.test.platen_friction_angle, "platen")
 
 
-def add_specimen(b, scene: Scene, meshed) -> np.ndarray:
+def add_specimen(b, scene: Scene, meshed):
     """Add the meshed specimen to the builder ``b``: deformable blocks, and with
     ``tessellation.outer = "rigid"`` the blocks outside the band as rigid bodies (added
-    first, so their slaved nodes come first). Returns the model node of each mesh node
-    (interior nodes of rigid blocks: -1)."""
+    first, so their slaved nodes come first).
+
+    Returns the ``meshes`` entry for :meth:`dfem.contact.Contacts.build`: ``(mesh, node
+    map)``, the model node of each mesh node, and for rigid blocks also the map of their
+    boundary segments to the rigid edges they lie on (see ``interface_sides``). A rigid
+    block's polygon is its corners only: the mesh nodes along its straight edges would each
+    make a contact against the neighbour and count its interface twice."""
     from dfem.build import outer_blocks
 
     mesh = meshed.mesh
     if scene.tessellation.outer != "rigid":
         nodes = b.add_blocks(mesh, elastic(scene))
-        return np.arange(mesh.node_count, dtype=np.int64) + nodes.start
+        return mesh, np.arange(mesh.node_count, dtype=np.int64) + nodes.start
     outer = outer_blocks(scene, meshed.tessellation)
     tag = np.arange(mesh.block_count) if mesh.block_tag is None else mesh.block_tag
     rigid = np.asarray(outer)[tag]
     sub, sub_map = mesh.subset(~rigid)
     slaves = np.full(mesh.node_count, -1, np.int64)
+    seg_corner = {}  # (mesh node, mesh node) of a rigid boundary segment -> slaved corner
     first = 0
     for blk in np.flatnonzero(rigid):
         loop = np.asarray(mesh.block_loops[blk], np.int64)
-        b.add_rigid(mesh.node_x[loop], density=scene.rock.density)
-        slaves[loop] = first + np.arange(len(loop))  # slaved node k of this body
-        first += len(loop)
+        p = mesh.node_x[loop]
+        d_in = p - np.roll(p, 1, axis=0)
+        d_out = np.roll(p, -1, axis=0) - p
+        cross = d_in[:, 0] * d_out[:, 1] - d_in[:, 1] * d_out[:, 0]
+        scale = np.linalg.norm(d_in, axis=1) * np.linalg.norm(d_out, axis=1)
+        # a corner turns by more than 1e-6 rad (the straight edges' nodes are gmsh's
+        # points on a line: collinear to round-off)
+        corner = np.abs(cross) > 1e-6 * scale
+        require(int(corner.sum()) >= 3, "tessellation.outer", "rigid",
+                f"block {int(blk)} has fewer than 3 corners")
+        ci = np.flatnonzero(corner)
+        b.add_rigid(p[ci], density=scene.rock.density)
+        slaves[loop[ci]] = first + np.arange(len(ci))
+        # the corner that starts the rigid edge of each loop segment (i, i + 1)
+        k = np.searchsorted(ci, np.arange(len(loop)), side="right") - 1  # -1: before ci[0]
+        k = np.where(k < 0, len(ci) - 1, k)
+        for i in range(len(loop)):
+            a, c = int(loop[i]), int(loop[(i + 1) % len(loop)])
+            seg_corner[(min(a, c), max(a, c))] = first + int(k[i])
+        first += len(ci)
     nodes = b.add_blocks(sub, elastic(scene))
-    node_map = np.where(sub_map >= 0, sub_map + nodes.start, -1)
     n_def = nodes.stop  # the specimen is the only deformable mesh of a template
-    return np.where(slaves >= 0, n_def + slaves, node_map)
+    node_map = np.where(sub_map >= 0, sub_map + nodes.start, -1)
+    node_map = np.where(slaves >= 0, n_def + slaves, node_map)
+    rigid_segments = {key: n_def + v for key, v in seg_corner.items()}
+    return mesh, node_map, rigid_segments
 
 
 def build_common(
@@ -169,12 +195,12 @@ def build_common(
     set_threads(scene.solver.threads)
     meshed = mesh_scene(scene)
     b = ModelBuilder()
-    node_map = add_specimen(b, scene, meshed)
+    specimen = add_specimen(b, scene, meshed)
     bodies = add_rigid(b, meshed)
     model = b.finalize()
     contacts = Contacts.build(
         model,
-        [(meshed.mesh, node_map)],
+        [specimen],
         {**contact_laws(scene), **(extra_laws or {})},
         joints=meshed.tessellation.joints,
         default_material="flaw",
