@@ -100,15 +100,17 @@ def velocity_key(case: str) -> str:
 
 def plan(seeds: int, only: set[str], cases: set[str] | None = None,
          ucs_seeds: int | None = None,
-         candidates: list | None = None) -> list[tuple[str, str, str, dict, int]]:
-    """(case, knob, label, overrides, seed) of every run."""
+         candidates: list | None = None,
+         knob_cases=KNOB_CASES) -> list[tuple[str, str, str, dict, int]]:
+    """(case, knob, label, overrides, seed) of every run; the knobs are swept on
+    ``knob_cases`` (full case names)."""
     runs = []
     for case in [*DS_CASES, "ucs"]:
         if cases and not any(case.startswith(c) for c in cases):
             continue
         ref = REF["ucs" if case == "ucs" else "ds"]
         for s in range(1, (ucs_seeds or seeds) + 1 if case == "ucs" else seeds + 1):
-            if "defaults" in only or case in KNOB_CASES:
+            if "defaults" in only or case in knob_cases:
                 runs.append((case, "default", "default", {}, s))
                 runs.append((case, "reference", "reference", ref, s))
             if "candidates" in only and case != "ucs":
@@ -116,7 +118,7 @@ def plan(seeds: int, only: set[str], cases: set[str] | None = None,
                 for cand in CANDIDATES if candidates is None else candidates:
                     runs.append((case, CANDIDATE_KNOB, candidate_label(*cand),
                                  candidate_sets(*cand), s))
-            if "knobs" in only and case in KNOB_CASES:
+            if "knobs" in only and case in knob_cases:
                 for knob, (key, values) in KNOBS.items():
                     for v in values:
                         if key == "@velocity":
@@ -165,14 +167,16 @@ def main(argv=None) -> int:
     ap.add_argument("--tables", default=str(TABLES), help="markdown tables written")
     ap.add_argument("--figure", default=str(FIGURE), help="figure written")
     ap.add_argument("--knob-cases", default=",".join(KNOB_CASES),
-                    help="cases whose knob tables are written")
+                    help="cases whose knobs are swept and whose knob tables are written")
     ap.add_argument("--tables-only", action="store_true", help="rewrite tables from the cache")
     a = ap.parse_args(argv)
     results, tables_md = Path(a.cache), Path(a.tables)
     cache = {} if a.fresh or not results.exists() else json.loads(results.read_text())
     cands = None if a.candidates is None else \
         [CANDIDATES[int(i)] for i in a.candidates.split(",")]
-    runs = plan(a.seeds, set(a.only.split(",")), set(a.cases.split(",")), a.ucs_seeds, cands)
+    kcases = tuple(a.knob_cases.split(","))
+    runs = plan(a.seeds, set(a.only.split(",")), set(a.cases.split(",")), a.ucs_seeds, cands,
+                kcases)
     todo = [r for r in runs if run_key(r[0], r[1], r[2], r[4]) not in cache]
     todo.sort(key=lambda r: -cost_guess(r[3]))
     if todo and not a.tables_only:
@@ -198,7 +202,6 @@ def main(argv=None) -> int:
                     "peak_reached": r.get("peak_reached"), "time_step": r["time_step"]}
             results.write_text(json.dumps(cache, indent=1) + "\n")
             print(f"  {min(i + step, len(todo))}/{len(todo)} done", flush=True)
-    kcases = tuple(a.knob_cases.split(","))
     tables_md.write_text(tables(cache, a.seeds, kcases))
     figure(cache, a.seeds, Path(a.figure), kcases)
     print(tables_md.read_text())
