@@ -389,14 +389,15 @@ class Solver:
         e = 0.5 * float((m.zone_young * m.zone_area).sum()) * 1e-18
         return e + 0.5 * float(m.body_mass.sum()) * 1e-18 + 1e-300
 
-    def _instability(self, state, status) -> InstabilityError:
+    def _instability(self, state, status, what: str | None = None) -> InstabilityError:
         m = self.model
         speed = np.linalg.norm(state.node_v, axis=1)
         speed = np.where(np.isfinite(speed), speed, np.inf)
         node_block = m.node_block()
         worst = int(node_block[int(np.argmax(speed))]) if len(speed) else -1
-        what = ("kinetic energy is not finite" if status == ks.STATUS_NONFINITE else
-                f"kinetic energy exceeds {self.guard_factor:g} x the energy put in")
+        if what is None:
+            what = ("kinetic energy is not finite" if status == ks.STATUS_NONFINITE else
+                    f"kinetic energy exceeds {self.guard_factor:g} x the energy put in")
         ms = self.info.get("mass_scaling")
         if ms:  # the step that matters is the one of the scaled masses
             crit = (f"critical step with the scaled masses {ms['dt'] / self.time_step_safety:.4g}"

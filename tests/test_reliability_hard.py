@@ -7,6 +7,7 @@ contact kernels really run on two threads.
 """
 
 import math
+from pathlib import Path
 
 import numba
 import numpy as np
@@ -20,6 +21,7 @@ from dfem.mesh import eq7_normal_stiffness, quality
 from dfem.model import ModelBuilder
 from dfem.solver import Solver
 
+ROOT = Path(__file__).resolve().parents[1]
 ENERGY_TOL = 0.01  # acceptance: energy balance error below 1 %
 PEN_TOL = 0.01  # acceptance: interpenetration below 1 % of the zone size
 
@@ -176,3 +178,24 @@ def test_sliding_ten_zone_lengths(threads):
     # ~10 zone lengths: the driven block starts from rest (one step of lag per chunk start)
     assert st.node_x[up, 0].min() - model.node_x0[up, 0].min() >= 9.5 * zone
     _check(s, st, c, zone, name="sliding 10 zones")
+
+
+def test_blow_up_under_a_servo_is_an_instability_error_not_a_crash(tmp_path):
+    """The example direct shear at time_step_safety 0.95 blows up within ~60 steps. The
+    servo platen follows the blow-up and its reaction work grows as fast as the kinetic
+    energy, so the energy guard alone missed it; positions then ran to 1e39 m and contact
+    detection crashed the process (SIGSEGV). The motion check after each chunk stops it:
+    exit status 1 and the solver's message, in a subprocess so a crash fails the test
+    instead of killing the suite."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "o"
+    r = subprocess.run(
+        [sys.executable, "-m", "dfem.cli", "run", str(ROOT / "examples" / "direct_shear.toml"),
+         "-o", str(out), "--quiet", "--set", "joints.0.persistence=0.5",
+         "--set", "test.normal_stress=0.3e6", "--set", "output.vtu_every=0",
+         "--set", "solver.time_step_safety=0.95"],
+        capture_output=True, text=True, cwd=ROOT, timeout=600)
+    assert r.returncode == 1, (r.returncode, r.stderr[-2000:])
+    assert "unstable run at step" in r.stderr and "Traceback" not in r.stderr, r.stderr

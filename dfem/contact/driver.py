@@ -12,6 +12,7 @@ runs the chunk loop that refreshes the contacts between chunks.
 from __future__ import annotations
 
 import numba
+import numpy as np
 
 from dfem.kernels import step as ks
 
@@ -70,9 +71,34 @@ def _chunks(solver, state, contacts, steps, chunk, callback, par):
         state.time += k * solver.dt
         if status in (ks.STATUS_NONFINITE, ks.STATUS_RUNAWAY):
             raise solver._instability(state, status)
+        _check_motion(solver, state)
         if contacts.pending:
             contacts.refresh(state)
         else:
             contacts.collect_cracks()
         if callback is not None and (done % chunk == 0 or done >= steps):
             callback(state)
+
+
+#: a node farther than this many model sizes from where it started means a blow-up
+RUNAWAY_SPANS = 100.0
+
+
+def _check_motion(solver, state) -> None:
+    """Raise the solver's InstabilityError when a node left the model far behind.
+
+    The energy guard compares kinetic energy with the work put in; a servo or a prescribed
+    velocity that follows a blow-up puts in as much work as the blow-up gains, so that guard
+    can miss it while the positions run off to 1e30 m and beyond (where contact detection
+    would fail). Checked after every chunk: one pass over the node positions."""
+    m = solver.model
+    x0 = m.node_x0
+    if len(x0) == 0:
+        return
+    span = float(np.max(np.ptp(x0, axis=0))) or 1.0
+    d = np.abs(state.node_x - x0)
+    worst = float(d.max()) if np.all(np.isfinite(d)) else np.inf
+    if worst > RUNAWAY_SPANS * span:
+        raise solver._instability(
+            state, None, what=f"a node moved {worst:.3g} m, more than {RUNAWAY_SPANS:g} x "
+                              f"the model's size ({span:.3g} m)")
