@@ -434,7 +434,9 @@ def report(results: dict) -> str:
         lines.append("Peak shear stress [MPa] at each normal stress.")
         for s in study:
             if s.get("same_runs_as"):
-                lines.append(f"{s['label']}: the same scene as `{s['same_runs_as']}`, run once.")
+                # study/label: the run folder relative to the report (it lies beside it)
+                rel = "/".join(Path(s["same_runs_as"]).parts[-2:])
+                lines.append(f"{s['label']}: the same scene as `{rel}`, run once.")
             hard = [r["normal_stress"] * 1e-6 for r in s["rows"] if not r.get("peak_reached", True)]
             if hard:
                 lines.append(
