@@ -310,8 +310,13 @@ def figure(cache, seeds, path: Path = FIGURE, knob_cases=KNOB_CASES) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, len(knob_cases), figsize=(11, 4.5), dpi=130, squeeze=False)
-    for ax, case in zip(axes[0], knob_cases, strict=True):
+    ncol = min(4, len(knob_cases))
+    nrow = -(-len(knob_cases) // ncol)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(11 if ncol <= 2 else 4.2 * ncol, 4.5 * nrow),
+                             dpi=130 if ncol <= 2 else 100, squeeze=False)
+    for ax in axes.ravel()[len(knob_cases):]:
+        ax.set_visible(False)
+    for ax, case in zip(axes.ravel(), knob_cases, strict=False):
         d = _stats(cache, case, "default", "default", _knob_seeds(cache, case, seeds))
         if d:
             ax.plot(d["cpu"], max(100 * d["error"], 1e-3), "k*", ms=14, label="default")
