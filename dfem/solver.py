@@ -21,7 +21,6 @@ from dfem.errors import DfemInputError, InstabilityError, require
 from dfem.fem import zone_stress
 from dfem.kernels import step as ks
 
-SERVO_COLUMNS = ks.SERVO_COLUMNS
 DAMPING_KINDS = {"none": ks.DAMP_NONE, "local": ks.DAMP_LOCAL, "viscous": ks.DAMP_VISCOUS}
 
 #: Zones below which the serial kernel is used even with several threads. Measured with
@@ -115,6 +114,7 @@ class Solver:
         #: arrays handed, as one tuple, to the contact slot of the kernel loop
         #: (:func:`dfem.kernels.interactions.interaction_forces`); empty until issue 4
         self.contact_arrays: tuple = ()
+        self._servo = None  # the servo table, made by _update_time_step (_build_servo)
         self._update_time_step()
 
     # ------------------------------------------------------------------ time step
@@ -199,30 +199,28 @@ class Solver:
         """The servo table the kernel reads: (dof, target force, gain, max speed,
         1 / integral steps, integral velocity, target stiffness, reference position).
 
-        The integral velocity is the PI servo's state, written by the kernel and kept here;
-        ``keep_target`` keeps the current target forces too (else the ServoSpec's)."""
+        The last three columns are state (the PI integral, written by the kernel, and the
+        moving target of :meth:`set_servo_stiffness`) and are kept; ``keep_target`` keeps
+        the current target forces too (else the ServoSpec's)."""
         m = self.model
-        old = getattr(self, "_servo", None)
-        servo = np.zeros((m.body_count, SERVO_COLUMNS))
+        old = self._servo
+        servo = np.zeros((m.body_count, ks.SERVO_COLUMNS))
         if old is not None and old.shape == servo.shape:
-            servo[:, 5] = old[:, 5]
-        stiff = getattr(self, "_servo_stiffness", {})
+            servo[:, 5:] = old[:, 5:]
         for b, sv in enumerate(m.body_servo):
             if sv is None:
                 continue
-            kt, q0 = stiff.get(b, (0.0, 0.0))
             # the loop sees the stiffness on the body plus the target's own (a constant
             # normal stiffness test moves its target with the body)
-            kb = k[m.body_nodes(b)].sum() + abs(kt)
+            kb = k[m.body_nodes(b)].sum() + abs(servo[b, 6])
             gain = sv.gain
             if gain is None:
                 # no stiffness yet (contacts are attached after the solver is made): the
                 # servo waits with gain 0 until add_stiffness_contribution gives it some
                 gain = sv.gain_factor / (kb * self.dt) if kb > 0 else 0.0
             target = old[b, 1] if keep_target and old is not None else sv.target_force
-            servo[b] = (sv.dof, target, gain, sv.max_speed,
-                        1.0 / sv.integral_steps if sv.integral_steps > 0 else 0.0,
-                        servo[b, 5], kt, q0)
+            servo[b, :5] = (sv.dof, target, gain, sv.max_speed,
+                            1.0 / sv.integral_steps if sv.integral_steps > 0 else 0.0)
         self._servo = servo
         self.info["servo_gain"] = servo[:, 2].copy()
 
@@ -234,8 +232,7 @@ class Solver:
         require(0 <= body < self.model.body_count and self.model.body_servo[body] is not None,
                 "servo.body", body, "a rigid body with a servo")
         require(np.isfinite(stiffness), "servo.stiffness", stiffness, "a finite number")
-        self._servo_stiffness = {**getattr(self, "_servo_stiffness", {}),
-                                 body: (float(stiffness), float(position))}
+        self._servo[body, 6:8] = (float(stiffness), float(position))
         self._build_servo(self.node_stiffness(), keep_target=True)
 
     def set_servo_target(self, body: int, force: float) -> None:

@@ -291,12 +291,15 @@ def test_outer_coarse_merges_groups_of_outer_blocks():
 
 
 # --------------------------------------------------------------------------- a short run
+#: a coarse specimen (12 mm blocks, 6 mm zones), no frames: a short run takes seconds
+SHORT = ["tessellation.edge_length=0.012", "mesh.zone_size=0.006", "output.vtu_every=0",
+         "output.history_every=200", "solver.mass_scaling=true"]
+
+
 def test_short_band_direct_shear_runs(tmp_path):
     from dfem.run import run_scene
 
-    short = ["tessellation.edge_length=0.012", "mesh.zone_size=0.006",
-             "test.max_shear_displacement=2e-4", "output.vtu_every=0",
-             "output.history_every=200", "solver.mass_scaling=true"]
+    short = [*SHORT, "test.max_shear_displacement=2e-4"]
     band = scene(*short, f"tessellation.band_width={0.5 * H}", "mesh.outer_zone_size=0.012")
     res = run_scene(band, tmp_path, progress=False, pictures=False)
     full = mesh_scene(scene(*short))
@@ -335,16 +338,13 @@ def test_outer_rigid_blocks_keep_the_flaws_as_bonded_contacts():
     assert len(rig_lab.model.zone_nodes) == np.count_nonzero(~outer[zb])
     # the bonded flaw length: every interface of the mesh carried once (1e-9: sums of the
     # same segment lengths in another order)
-    for lab in (vor_lab, rig_lab):
-        c = lab.contacts
-        bonded = c.bonded == 1
-        lab.flaw_length = float(c.length[bonded].sum())
     m = vor_lab.meshed.mesh
     x = m.node_x
     fl = m.iface_nodes[m.iface_kind == FLAW]  # the joint (c = T = 0) starts unbonded
     seg = np.linalg.norm(x[fl[:, 1]] - x[fl[:, 0]], axis=1).sum()
-    assert vor_lab.flaw_length == pytest.approx(seg, rel=1e-9)
-    assert rig_lab.flaw_length == pytest.approx(seg, rel=1e-9)
+    for lab in (vor_lab, rig_lab):
+        c = lab.contacts
+        assert float(c.length[c.bonded == 1].sum()) == pytest.approx(seg, rel=1e-9)
     # no contact node of a rigid block against a deformable block's edge at the start
     c = rig_lab.contacts
     rigid_blk = np.asarray(rig_lab.model.block_body) >= 0
@@ -353,13 +353,11 @@ def test_outer_rigid_blocks_keep_the_flaws_as_bonded_contacts():
 
 
 def test_short_rigid_band_direct_shear_runs(tmp_path):
-    """A short run of the rigid band model: it carries load, conserves energy, and its
-    rigid blocks above the shear plane move with the upper box."""
+    """A short run of the rigid band model: it drops most zones, carries load and
+    conserves energy."""
     from dfem.run import run_scene
 
-    short = ["tessellation.edge_length=0.012", "mesh.zone_size=0.006",
-             "test.max_shear_displacement=3e-4", "output.vtu_every=0",
-             "output.history_every=200", "solver.mass_scaling=true"]
+    short = [*SHORT, "test.max_shear_displacement=3e-4"]
     s = scene(*short, f"tessellation.band_width={0.3 * H}", 'tessellation.outer="rigid"')
     res = run_scene(s, tmp_path, progress=False, pictures=False)
     full = mesh_scene(scene(*short))

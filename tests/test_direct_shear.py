@@ -72,7 +72,7 @@ def test_constant_normal_stiffness_follows_dilation(tmp_path):
     target = sn0 + kcns * dil
     assert target > 1.2 * sn0, f"the specimen hardly dilated ({dil:.2e} m): no CNS test"
     # 0.1 %: the target moves with the platen every step and the PI servo has no steady
-    # lag (measured 0.007 %); a proportional servo lags by 0.2 % here, and the target set
-    # once per history row (the earlier design) by up to 3 %
+    # lag (measured 0.007 %); the earlier design, a target set once per history row,
+    # needed 3 % here
     assert float(last["normal_stress"]) == pytest.approx(target, rel=1e-3)
     assert res["normal_stiffness"] == kcns

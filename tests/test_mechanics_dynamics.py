@@ -168,9 +168,13 @@ def test_guard_stops_within_a_few_steps_of_nan():
     assert info.value.step == 1 and "not finite" in str(info.value)
 
 
-def test_servo_holds_platen_stress():
-    """A rigid platen tied by springs to the top of a block, servo-controlled in y to hold
-    sigma: the platen force and the block's stress settle on the target."""
+SERVO_SIGMA = 3e6  #: the platen stress the servo tests hold [Pa]
+
+
+def _platen_servo(v: float, integral_steps: float | None):
+    """A rigid platen tied by springs to the top of a 1 x 2 block, servo-controlled in y to
+    hold SERVO_SIGMA; the block's base moves up at ``v`` (0: fixed), so the platen has to
+    retreat at ``v``, as a shear-box platen does over a dilating specimen."""
     mat = rock()
     w, h = 1.0, 2.0
     x, t = gmsh_rect(w, h, 0.25)
@@ -178,18 +182,24 @@ def test_servo_holds_platen_stress():
     b = ModelBuilder()
     b.add_blocks(mesh, material=mat)
     bottom = b.nodes_where(lambda x, y: y < 1e-9)
-    b.fix(bottom, "y")
+    b.set_velocity(bottom, y=v)
     b.fix(bottom[:1], "x")
     platen = b.add_rigid([(0, h), (w, h), (w, h + 0.2), (0, h + 0.2)], density=7800.0)
-    top = b.nodes_where(lambda x, y: y > h - 1e-9)
-    for i in top:
+    for i in b.nodes_where(lambda x, y: y > h - 1e-9):
         b.add_spring(int(i), b.rigid_point(platen, mesh.node_x[i]), stiffness=mat.young_modulus)
-    sigma = 3e6
     b.fix_body(platen, "xr")
-    b.servo_body(platen, "y", stress=sigma, area=w, push=-1)
+    b.servo_body(platen, "y", stress=SERVO_SIGMA, area=w, push=-1,
+                 integral_steps=integral_steps)
     model = b.finalize()
+    return model, Solver(model)
+
+
+def test_servo_holds_platen_stress():
+    """A rigid platen tied by springs to the top of a block, servo-controlled in y to hold
+    sigma: the platen force and the block's stress settle on the target."""
+    sigma, w = SERVO_SIGMA, 1.0
+    model, solver = _platen_servo(0.0, None)
     state = model.state()
-    solver = Solver(model)
     solver.add_history("fy", "body_fy:0")
     solver.run(state, 40_000, history_every=200)
     fy = solver.history["fy"]
@@ -204,38 +214,18 @@ def test_servo_holds_platen_stress():
     assert np.all(np.isfinite(fy)) and fy.max() < 1.5 * sigma * w  # no wild overshoot
 
 
-def _rising_block_servo(v: float, integral_steps: float | None):
-    """The servo platen of test_servo_holds_platen_stress on a block whose base rises at
-    ``v``: the platen has to retreat at ``v`` to hold the stress, as a shear-box platen does
-    over a dilating specimen."""
-    mat = rock()
-    w, h = 1.0, 2.0
-    x, t = gmsh_rect(w, h, 0.25)
-    mesh = rect_blockmesh(x, t, w, h)
-    b = ModelBuilder()
-    b.add_blocks(mesh, material=mat)
-    bottom = b.nodes_where(lambda x, y: y < 1e-9)
-    b.set_velocity(bottom, y=v)
-    b.fix(bottom[:1], "x")
-    platen = b.add_rigid([(0, h), (w, h), (w, h + 0.2), (0, h + 0.2)], density=7800.0)
-    for i in b.nodes_where(lambda x, y: y > h - 1e-9):
-        b.add_spring(int(i), b.rigid_point(platen, mesh.node_x[i]), stiffness=mat.young_modulus)
-    b.fix_body(platen, "xr")
-    b.servo_body(platen, "y", stress=3e6, area=w, push=-1, integral_steps=integral_steps)
-    model = b.finalize()
-    return model, Solver(model)
 
 
 def test_pi_servo_removes_the_lag_of_a_retreating_platen():
     """A proportional servo lags a steadily retreating specimen by v / gain in force; the
     default PI servo (integral time 8 / gain factor = 40 steps) holds the target."""
-    sigma, w = 3e6, 1.0
-    _, probe = _rising_block_servo(0.0, 0)
+    sigma, w = SERVO_SIGMA, 1.0
+    _, probe = _platen_servo(0.0, 0)
     g = float(probe.info["servo_gain"].max())
     v = 0.05 * sigma * w * g  # a lag of 5 % of the target for the proportional servo
     errs = {}
     for name, ti in (("P", 0), ("PI", None)):
-        model, solver = _rising_block_servo(v, ti)
+        model, solver = _platen_servo(v, ti)
         state = model.state()
         solver.add_history("fy", "body_fy:0")
         solver.run(state, 40_000, history_every=200)

@@ -58,6 +58,8 @@ def run_with_contacts(solver, state, contacts, steps: int, *, chunk: int = 2000,
 
 def _chunks(solver, state, contacts, steps, chunk, callback, par):
     floor = solver._energy_floor()
+    x0 = solver.model.node_x0
+    span = float(np.max(np.ptp(x0, axis=0))) if len(x0) else 1.0  # the model's size [m]
     done = 0
     while done < steps:
         n = min(chunk - done % chunk, steps - done)  # chunk ends on multiples of chunk
@@ -71,7 +73,7 @@ def _chunks(solver, state, contacts, steps, chunk, callback, par):
         state.time += k * solver.dt
         if status in (ks.STATUS_NONFINITE, ks.STATUS_RUNAWAY):
             raise solver._instability(state, status)
-        _check_motion(solver, state)
+        _check_motion(solver, state, span)
         if contacts.pending:
             contacts.refresh(state)
         else:
@@ -84,21 +86,21 @@ def _chunks(solver, state, contacts, steps, chunk, callback, par):
 RUNAWAY_SPANS = 100.0
 
 
-def _check_motion(solver, state) -> None:
-    """Raise the solver's InstabilityError when a node left the model far behind.
+def _check_motion(solver, state, span: float) -> None:
+    """Raise the solver's InstabilityError when a node left the model (of size ``span``
+    [m]) far behind.
 
     The energy guard compares kinetic energy with the work put in; a servo or a prescribed
     velocity that follows a blow-up puts in as much work as the blow-up gains, so that guard
     can miss it while the positions run off to 1e30 m and beyond (where contact detection
     would fail). Checked after every chunk: one pass over the node positions."""
-    m = solver.model
-    x0 = m.node_x0
+    x0 = solver.model.node_x0
     if len(x0) == 0:
         return
-    span = float(np.max(np.ptp(x0, axis=0))) or 1.0
     d = np.abs(state.node_x - x0)
     worst = float(d.max()) if np.all(np.isfinite(d)) else np.inf
-    if worst > RUNAWAY_SPANS * span:
+    limit = RUNAWAY_SPANS * (span or 1.0)
+    if worst > limit:
         raise solver._instability(
             state, None, what=f"a node moved {worst:.3g} m, more than {RUNAWAY_SPANS:g} x "
                               f"the model's size ({span:.3g} m)")

@@ -130,8 +130,8 @@ class Contacts:
         block_rigid = (np.asarray(model.block_body) >= 0).astype(np.int8)
         rows = []  # (node, side, target edge, mat, aperture, kn, ks, half_len, weight)
         for mesh, off, *rseg in meshes:
-            r = geo.interface_sides(mesh, off if np.ndim(off) else int(off), et, joints,
-                                    block_rigid, rseg[0] if rseg else None)
+            r = geo.interface_sides(mesh, off, et, joints, block_rigid,
+                                    rseg[0] if rseg else None)
             for k in range(len(r["node"])):
                 name = r["mat_name"][k]
                 if name not in index:

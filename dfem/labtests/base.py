@@ -130,17 +130,17 @@ def add_specimen(b, scene: Scene, meshed):
     ``tessellation.outer = "rigid"`` the blocks outside the band as rigid bodies (added
     first, so their slaved nodes come first).
 
-    Returns the ``meshes`` entry for :meth:`dfem.contact.Contacts.build`: ``(mesh, node
-    map)``, the model node of each mesh node, and for rigid blocks also the map of their
-    boundary segments to the rigid edges they lie on (see ``interface_sides``). A rigid
+    Returns the ``meshes`` entry for :meth:`dfem.contact.Contacts.build`: ``(mesh, first
+    node)``; with rigid blocks ``(mesh, node map, rigid segments)``, the model node of each
+    mesh node and the map of the rigid blocks' boundary segments to the rigid edges they
+    lie on (see ``interface_sides``). A rigid
     block's polygon is its corners only: the mesh nodes along its straight edges would each
     make a contact against the neighbour and count its interface twice."""
     from dfem.build import outer_blocks
 
     mesh = meshed.mesh
     if scene.tessellation.outer != "rigid":
-        nodes = b.add_blocks(mesh, elastic(scene))
-        return mesh, np.arange(mesh.node_count, dtype=np.int64) + nodes.start
+        return mesh, b.add_blocks(mesh, elastic(scene)).start
     outer = outer_blocks(scene, meshed.tessellation)
     tag = np.arange(mesh.block_count) if mesh.block_tag is None else mesh.block_tag
     rigid = np.asarray(outer)[tag]
