@@ -77,7 +77,13 @@ def scene_warnings(scene, meshed) -> list[str]:
                        f"is slower (time step ~ 1/sqrt(kn)) for no gain: lower it or use \"auto\"")
     cp = p_wave_speed(r.young_modulus, r.poisson_ratio, r.density)
     t = scene.test
-    v, key = {"direct_shear": (t.shear_velocity, "test.shear_velocity"),
+    if t.kind == "direct_shear":
+        from dfem.labtests.direct_shear import shear_velocity
+
+        vds = shear_velocity(t)
+    else:
+        vds = t.shear_velocity
+    v, key = {"direct_shear": (vds, "test.shear_velocity"),
               "ucs": (t.platen_velocity, "test.platen_velocity"),
               "brazilian": (t.platen_velocity, "test.platen_velocity")}.get(t.kind, (0.0, ""))
     if v > QUASI_STATIC_FRACTION * cp:

@@ -150,6 +150,9 @@ class TestSpec(_Strict):
     normal_stress: NonNeg = 1.0e6  #: direct shear [Pa]
     normal_stiffness: NonNeg | None = None  #: constant normal stiffness option [Pa/m]
     shear_velocity: Pos = 0.02  #: [m/s]
+    #: [Pa]; when set, the box moves at shear_velocity * sqrt(normal_stress / this): the
+    #: same inertial number at every normal stress (docs/labtests.md, "Quasi-static loading")
+    shear_velocity_reference_stress: Pos | None = None
     max_shear_displacement: Pos = 2.0e-3  #: [m]
     shear_plane_y: Real | None = None  #: [m]; default mid-height
     platen_velocity: Pos = 0.02  #: ucs / brazilian [m/s]

@@ -54,6 +54,11 @@ BAD_CLI = [
     (["--set", "joints.0.aperture=-1"], "joints.0.aperture"),
     (["--set", "mesh.zone_size=1e-6"], "mesh.zone_size"),  # was a hang (10^10 zones)
     (["--set", "mesh=3"], "mesh"),
+    (["--set", "test.shear_velocity_reference_stress=-1e6"],
+     "test.shear_velocity_reference_stress"),
+    # the stress-scaled velocity needs a normal stress to scale with
+    (["--set", "test.shear_velocity_reference_stress=1e6", "--set", "test.normal_stress=0"],
+     "test.normal_stress"),
     (["--checkpoint-every", "-5"], "--checkpoint-every"),
     (["--checkpoint-every", "x"], "--checkpoint-every"),
     (["--resume"], "--resume"),  # no checkpoint in the folder

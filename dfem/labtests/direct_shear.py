@@ -47,6 +47,27 @@ CONSOLIDATION_TOL = 0.01  #: normal stress within 1 % of the target ends consoli
 CONSOLIDATION_MAX_STEPS = 200_000
 
 
+def shear_velocity(t) -> float:
+    """The box velocity [m/s] of a direct shear scene's ``test`` section.
+
+    ``shear_velocity``, or with ``shear_velocity_reference_stress`` sigma_r set,
+    ``shear_velocity * sqrt(normal_stress / sigma_r)``. The inertial number of a sheared
+    granular assembly, I = (v / h) d sqrt(rho / sigma_n), measures how far from quasi-static
+    it is; scaling v with sqrt(sigma_n) keeps I, and with it the loading-rate error of the
+    peak, the same at every normal stress (docs/labtests.md, "Quasi-static loading").
+    """
+    ref = t.shear_velocity_reference_stress
+    if ref is None:
+        return float(t.shear_velocity)
+    if t.normal_stress <= 0.0:
+        raise DfemInputError(
+            "test.normal_stress", t.normal_stress,
+            "must be > 0 when test.shear_velocity_reference_stress is set (the velocity "
+            "scales with sqrt(normal_stress)); unset it for a test without normal stress",
+        )
+    return float(t.shear_velocity * np.sqrt(t.normal_stress / ref))
+
+
 def build(scene: Scene) -> LabTest:
     sp, t = scene.specimen, scene.test
     if sp.shape != "rectangle":
@@ -61,7 +82,7 @@ def build(scene: Scene) -> LabTest:
             ys,
             f"must lie inside the specimen, in ({0.1 * H:g}, {0.9 * H:g}) m",
         )
-    v = t.shear_velocity
+    v = shear_velocity(t)
     gap = BOX_GAP_FRACTION * H
     tw = WALL_FRACTION * H
     clear = PLATEN_CLEARANCE_FRACTION * W
