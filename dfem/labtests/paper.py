@@ -114,7 +114,7 @@ def run_paper(
     out.mkdir(parents=True, exist_ok=True)
     base = _base(quick)
     stresses = QUICK_STRESSES if quick else FULL_STRESSES
-    results: dict = {"quick": quick, "studies": {}}
+    results: dict = {"quick": quick, "settings": settings(), "studies": {}}
     t_all = time.perf_counter()
 
     def want(name):
@@ -342,9 +342,33 @@ def figures(results: dict, out: Path) -> None:
         plt.close(fig)
 
 
+def settings() -> dict:
+    """The example scenes' numerical settings that the studies run with (recorded in
+    results.json when the run starts, so the report states what ran, not what the example
+    scenes say when the report is written)."""
+    ds, ucs = _ds([]), _ucs_scene([])
+    return {
+        "direct_shear_zone_size": ds.mesh.zone_size,
+        "direct_shear_velocity": ds.test.shear_velocity,
+        "direct_shear_velocity_reference_stress": ds.test.shear_velocity_reference_stress,
+        "direct_shear_max_shear_displacement": ds.test.max_shear_displacement,
+        "ucs_zone_size": ucs.mesh.zone_size,
+        "ucs_platen_velocity": ucs.test.platen_velocity,
+        "lloyd_iterations": ds.tessellation.iterations,
+        "mass_scaling": ds.solver.mass_scaling,
+    }
+
+
+def _velocity_text(s: dict) -> str:
+    v, ref = s["direct_shear_velocity"], s.get("direct_shear_velocity_reference_stress")
+    if ref is None:
+        return f"{v:g} m/s"
+    return f"{v:g} m/s x sqrt(normal stress / {ref / 1e6:g} MPa)"
+
+
 def report(results: dict) -> str:
     st, ck = results["studies"], results["checks"]
-    ds, ucs = _ds([]), _ucs_scene([])
+    s = results.get("settings") or settings()
     lines = ["# dfem reproduction of the seed paper's studies", ""]
     lines.append(
         f"Made by `dfem paper{' --quick' if results['quick'] else ''}` in"
@@ -355,10 +379,11 @@ def report(results: dict) -> str:
         " 50 x 100 mm, the shear box and platens of the templates"
         + ("." if results["quick"] else
            "; numerical settings of the example scenes: direct shear"
-           f" {ds.mesh.zone_size * 1e3:g} mm zones at {ds.test.shear_velocity:g} m/s to"
-           f" {ds.test.max_shear_displacement * 1e3:g} mm, UCS {ucs.mesh.zone_size * 1e3:g} mm"
-           f" zones at {ucs.test.platen_velocity:g} m/s, {ds.tessellation.iterations} Lloyd"
-           f" steps, mass scaling {'on' if ds.solver.mass_scaling else 'off'}.")
+           f" {s['direct_shear_zone_size'] * 1e3:g} mm zones at {_velocity_text(s)} to"
+           f" {s['direct_shear_max_shear_displacement'] * 1e3:g} mm, UCS"
+           f" {s['ucs_zone_size'] * 1e3:g} mm zones at {s['ucs_platen_velocity']:g} m/s,"
+           f" {s['lloyd_iterations']} Lloyd steps, mass scaling"
+           f" {'on' if s['mass_scaling'] else 'off'}.")
     )
     if results["quick"]:
         lines += [
