@@ -65,20 +65,33 @@ BAND = {"tessellation.band_width": 0.025, "tessellation.outer": "voronoi"}
 #: shear case: the error of the default must hold at every normal stress and k, not only at
 #: the case the knobs are swept on. (2.5 mm, 0.02 m/s) is the example scene of commit d1a3a55.
 #: A third entry is a local damping coefficient (else the example's).
+#: A fourth entry is test.shear_velocity_reference_stress [Pa]: the velocity then scales
+#: with sqrt(normal stress / that stress) (the same inertial number at every normal stress).
 CANDIDATES = [(2.5e-3, 0.02), (2.5e-3, 0.04), (2.0e-3, 0.04), (2.0e-3, 0.03), (2.0e-3, 0.02),
-              (2.0e-3, 0.04, 0.9)]
+              (2.0e-3, 0.04, 0.9), (2.0e-3, 0.04, None, 1.0e6), (1.6e-3, 0.04), (2.0e-3, 0.01)]
 CANDIDATE_KNOB = "default candidate"
 
+#: the reference run again with another time step (``--only refcheck``): how far the
+#: reference itself moves under a perturbation that should not matter, the floor of any
+#: per-seed comparison against it
+REF_CHECK_KNOB = "reference check"
+REF_CHECK = ("time-step safety 0.7", {"solver.time_step_safety": 0.7})
 
-def candidate_label(zone: float, velocity: float, damping: float | None = None) -> str:
+
+def candidate_label(zone: float, velocity: float, damping: float | None = None,
+                    ref_stress: float | None = None) -> str:
     d = "" if damping is None else f", damping {damping:g}"
-    return f"zone {zone * 1e3:g} mm, {velocity:g} m/s{d}"
+    r = "" if ref_stress is None else f" x sqrt(sn / {ref_stress / 1e6:g} MPa)"
+    return f"zone {zone * 1e3:g} mm, {velocity:g} m/s{r}{d}"
 
 
-def candidate_sets(zone: float, velocity: float, damping: float | None = None) -> dict:
+def candidate_sets(zone: float, velocity: float, damping: float | None = None,
+                   ref_stress: float | None = None) -> dict:
     over = {"mesh.zone_size": zone, "test.shear_velocity": velocity}
     if damping is not None:
         over["solver.damping_coefficient"] = damping
+    if ref_stress is not None:
+        over["test.shear_velocity_reference_stress"] = ref_stress
     return over
 
 
@@ -101,15 +114,16 @@ def velocity_key(case: str) -> str:
 def plan(seeds: int, only: set[str], cases: set[str] | None = None,
          ucs_seeds: int | None = None,
          candidates: list | None = None,
-         knob_cases=KNOB_CASES) -> list[tuple[str, str, str, dict, int]]:
-    """(case, knob, label, overrides, seed) of every run; the knobs are swept on
-    ``knob_cases`` (full case names)."""
+         knob_cases=KNOB_CASES, first_seed: int = 1) -> list[tuple[str, str, str, dict, int]]:
+    """(case, knob, label, overrides, seed) of every run, seeds ``first_seed`` to ``seeds``;
+    the knobs are swept on ``knob_cases`` (full case names)."""
     runs = []
     for case in [*DS_CASES, "ucs"]:
         if cases and not any(case.startswith(c) for c in cases):
             continue
         ref = REF["ucs" if case == "ucs" else "ds"]
-        for s in range(1, (ucs_seeds or seeds) + 1 if case == "ucs" else seeds + 1):
+        last = (ucs_seeds or seeds) if case == "ucs" else seeds
+        for s in range(first_seed, last + 1):
             if "defaults" in only or case in knob_cases:
                 runs.append((case, "default", "default", {}, s))
                 runs.append((case, "reference", "reference", ref, s))
@@ -118,6 +132,8 @@ def plan(seeds: int, only: set[str], cases: set[str] | None = None,
                 for cand in CANDIDATES if candidates is None else candidates:
                     runs.append((case, CANDIDATE_KNOB, candidate_label(*cand),
                                  candidate_sets(*cand), s))
+            if "refcheck" in only and case != "ucs":
+                runs.append((case, REF_CHECK_KNOB, REF_CHECK[0], {**ref, **REF_CHECK[1]}, s))
             if "knobs" in only and case in knob_cases:
                 for knob, (key, values) in KNOBS.items():
                     for v in values:
@@ -150,13 +166,16 @@ def run_key(case, knob, label, seed) -> str:
 def cost_guess(over: dict) -> float:
     z = over.get("mesh.zone_size", 2.5e-3)
     v = over.get("test.shear_velocity", over.get("test.platen_velocity", 0.02))
-    return 1.0 / (z**3 * v)
+    return 1.0 / (z**3 * v)  # (the stress-scaled velocity is ignored: a sort key only)
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=2)
-    ap.add_argument("--only", default="defaults,knobs")
+    ap.add_argument("--only", default="defaults,knobs",
+                    help="comma list of defaults, knobs, candidates, refcheck")
+    ap.add_argument("--first-seed", type=int, default=1,
+                    help="run seeds from this one to --seeds (the tables use all cached)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--fresh", action="store_true")
     ap.add_argument("--cases", default="ds,ucs", help="case name prefixes to run")
@@ -176,7 +195,7 @@ def main(argv=None) -> int:
         [CANDIDATES[int(i)] for i in a.candidates.split(",")]
     kcases = tuple(a.knob_cases.split(","))
     runs = plan(a.seeds, set(a.only.split(",")), set(a.cases.split(",")), a.ucs_seeds, cands,
-                kcases)
+                kcases, a.first_seed)
     todo = [r for r in runs if run_key(r[0], r[1], r[2], r[4]) not in cache]
     todo.sort(key=lambda r: -cost_guess(r[3]))
     if todo and not a.tables_only:
@@ -208,10 +227,11 @@ def main(argv=None) -> int:
     return 0
 
 
-def _stats(cache, case, knob, label, seeds):
-    """mean |error| over the seeds that have both this run and the reference, mean time."""
-    errs, times, cyc, peaks, cpus = [], [], [], [], []
-    for s in range(1, seeds + 1):
+def _stats(cache, case, knob, label, seeds, only=None):
+    """mean |error| over the seeds that have both this run and the reference (of those in
+    ``only``, if given), mean time."""
+    errs, times, cyc, peaks, cpus, ids = [], [], [], [], [], []
+    for s in range(1, seeds + 1) if only is None else only:
         r = cache.get(run_key(case, knob, label, s))
         ref = cache.get(run_key(case, "reference", "reference", s))
         if r is None or ref is None or "error" in r or "error" in ref:
@@ -221,6 +241,7 @@ def _stats(cache, case, knob, label, seeds):
         cpus.append(r.get("process_cpu_s") or float("nan"))
         cyc.append(r["cycles"])
         peaks.append(r["peak"])
+        ids.append(s)
     if not errs:
         return None
     n = len(errs)
@@ -228,7 +249,17 @@ def _stats(cache, case, knob, label, seeds):
     # left when the run-to-run crack-path scatter of a brittle specimen averages out)
     return {"error": sum(map(abs, errs)) / n, "max_error": max(map(abs, errs)),
             "bias": sum(errs) / n, "per_seed": errs, "time": sum(times) / n,
-            "cpu": sum(cpus) / n, "cycles": sum(cyc) / n, "peak": sum(peaks) / n, "seeds": n}
+            "cpu": sum(cpus) / n, "cycles": sum(cyc) / n, "peak": sum(peaks) / n, "seeds": n,
+            "seed_ids": ids}
+
+
+def _seed_text(ids) -> str:
+    """``[5, 6, 7, 8]`` -> ``"4 (5-8)"``; ``[1, ..., n]`` -> ``"n"``."""
+    if ids == list(range(1, len(ids) + 1)):
+        return f"{len(ids)}"
+    if ids == list(range(ids[0], ids[-1] + 1)):
+        return f"{len(ids)} ({ids[0]}-{ids[-1]})"
+    return f"{len(ids)} ({', '.join(map(str, ids))})"
 
 
 def _knob_seeds(cache, case, seeds) -> int:
@@ -265,7 +296,8 @@ def tables(cache, seeds, knob_cases=KNOB_CASES) -> str:
     for cnd in CANDIDATES:
         for case in DS_CASES:
             c = _stats(cache, case, CANDIDATE_KNOB, candidate_label(*cnd), seeds)
-            r = _stats(cache, case, "reference", "reference", seeds)
+            r = None if c is None else \
+                _stats(cache, case, "reference", "reference", seeds, c["seed_ids"])
             if c is None or r is None:
                 continue
             seeds_txt = ", ".join(f"{100 * e:+.2f}" for e in c["per_seed"])
@@ -273,7 +305,7 @@ def tables(cache, seeds, knob_cases=KNOB_CASES) -> str:
                         f"{r['peak'] * 1e-6:.3f} | {100 * c['error']:.2f} % "
                         f"({100 * c['max_error']:.2f} %) | {100 * c['bias']:+.2f} % | "
                         f"{seeds_txt} | {c['cpu']:.1f} | {r['cpu']:.1f} | "
-                        f"{r['cpu'] / c['cpu']:.1f}x | {c['seeds']} |")
+                        f"{r['cpu'] / c['cpu']:.1f}x | {_seed_text(c['seed_ids'])} |")
     if cand:
         out += ["", "## Candidate direct shear defaults on every case", "",
                 "Zone size and shear velocity together, on every direct shear case (the "
@@ -281,6 +313,21 @@ def tables(cache, seeds, knob_cases=KNOB_CASES) -> str:
                 "| candidate | case | peak [MPa] | reference peak [MPa] | error mean (max) | "
                 "bias | per seed [%] | CPU [s] | reference CPU [s] | speed-up (CPU) | seeds |",
                 "|---|---|---|---|---|---|---|---|---|---|---|", *cand]
+    chk = []
+    for case in DS_CASES:
+        c = _stats(cache, case, REF_CHECK_KNOB, REF_CHECK[0], seeds)
+        if c is None:
+            continue
+        seeds_txt = ", ".join(f"{100 * e:+.2f}" for e in c["per_seed"])
+        chk.append(f"| {case} | {REF_CHECK[0]} | {100 * c['error']:.2f} % "
+                   f"({100 * c['max_error']:.2f} %) | {100 * c['bias']:+.2f} % | {seeds_txt} | "
+                   f"{_seed_text(c['seed_ids'])} |")
+    if chk:
+        out += ["", "## The reference against itself", "",
+                "The reference run repeated with another time step (`--only refcheck`), "
+                "against the reference: the floor of any per-seed error.", "",
+                "| case | repeat | difference mean (max) | bias | per seed [%] | seeds |",
+                "|---|---|---|---|---|---|", *chk]
     for case in knob_cases:
         out += ["", f"## Knobs, one at a time: {case}", "",
                 "| knob | setting | peak [MPa] | error mean (max) | time / CPU [s] | cycles |",
