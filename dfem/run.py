@@ -138,8 +138,27 @@ def _pictures(out: Path, lab, res: dict) -> None:
         lab.rows,
         lab.scene.test.kind,
         plane=lab.scene.rock.plane,
-        title=lab.scene.title,
+        title=picture_title(lab.scene),
     )
+
+
+def picture_title(scene: Scene) -> str:
+    """The scene's title and what the pictures must not leave to it: the test's normal
+    stress (direct shear) and the Voronoi seed. A title written for one normal stress
+    stays in the scene when ``--set`` or an envelope changes the stress."""
+    t = scene.test
+    bits = []
+    if t.kind == "direct_shear":
+        bits.append(f"normal stress {t.normal_stress / 1e6:g} MPa")
+        ks = [j.persistence for j in scene.joints if j.kind == "nonpersistent"]
+        if ks:
+            bits.append("k = " + ", ".join(f"{k:g}" for k in ks))
+    if scene.tessellation.kind == "voronoi":
+        bits.append(f"seed {scene.tessellation.seed}")
+    info = ", ".join(bits)
+    if not scene.title:
+        return info
+    return f"{scene.title} ({info})" if info else scene.title
 
 
 def summary_text(res: dict) -> str:

@@ -134,3 +134,17 @@ def test_run_bad_input(tmp_path, extra, key):
     assert len(lines) == 1 and lines[0].startswith("error:") and key in lines[0], r.stderr
     assert keep.read_text() == "{}"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["result.json"]
+
+
+def test_picture_title_states_what_ran():
+    """The pictures' title carries the normal stress, k and seed actually run: the example's
+    title names 1 MPa and k = 0.5, which --set and envelopes change."""
+    from dfem.run import picture_title
+    from dfem.scene import load_scene
+
+    ds = Path(__file__).resolve().parents[1] / "examples" / "direct_shear.toml"
+    sc = load_scene(ds, ["test.normal_stress=3e5", "joints.0.persistence=0.7",
+                         "tessellation.seed=4"])
+    t = picture_title(sc)
+    assert t.startswith(sc.title)
+    assert "normal stress 0.3 MPa" in t and "k = 0.7" in t and "seed 4" in t
