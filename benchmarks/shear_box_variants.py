@@ -8,7 +8,9 @@ specimen, each made by patching the template's contact materials for this proces
 - ``grip``: base and platen at 80 degrees friction (no slip on them);
 - ``glued``: base and platen bonded to the specimen with an unbreakable bond (the halves
   cast into the box, as ISRM's encapsulated specimens);
-- ``smooth``: frictionless base and platen (all shear load through the walls).
+- ``smooth``: frictionless base and platen (all shear load through the walls);
+- ``traction``: no platen; the normal stress as a dead load on the specimen's top, which
+  may deform and tilt (``test.normal_loading = "traction"``, UDEC's stress boundary).
 
 For each it records the shear stress and dilation at 1, 2 and 3 mm of shear and where the
 flaws broke: the share of failed contacts farther than 0.15 H and 0.25 H from the shear
@@ -36,7 +38,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 RESULTS = ROOT / "benchmarks" / "results" / "shear_box_variants.json"
-VARIANTS = ("template", "grip", "glued", "smooth")
+VARIANTS = ("template", "grip", "glued", "smooth", "traction")
 GLUE_STRENGTH = 1e12  #: [Pa] cohesion and tensile strength of the "glued" bond: never breaks
 
 
@@ -47,7 +49,7 @@ def _patch(variant: str) -> None:
     from dfem.contact import ContactLaw, Contacts
     from dfem.labtests import base
 
-    if variant == "template":
+    if variant in ("template", "traction"):  # (traction: a scene key, no patch)
         return
     friction = {"grip": 80.0, "glued": None, "smooth": 0.0}[variant]
     orig = base.body_contacts
@@ -102,7 +104,8 @@ def run_variant(variant: str, normal_stress: float, shear: float, k: float = 0.0
     scene = load_scene(ROOT / "examples" / "direct_shear.toml", [
         f"joints.0.persistence={k}", f"test.normal_stress={normal_stress}",
         f"test.max_shear_displacement={shear}", "output.vtu_every=0",
-        "output.history_every=200", "solver.threads=1"])
+        "output.history_every=200", "solver.threads=1"]
+        + (['test.normal_loading="traction"'] if variant == "traction" else []))
     lab = build_test(scene)
     res = run_test(lab, None, progress=False, pictures=False)
     rows = lab.rows

@@ -143,6 +143,17 @@ class ModelBuilder:
         require(len(segs) > 0, "segments", edge, "a bnd_edge index with segments")
         return segs.astype(np.int64)
 
+    def segments_where(self, predicate) -> np.ndarray:
+        """(k, 2) specimen-boundary segments whose two nodes both satisfy
+        ``predicate(x, y)`` (e.g. the top edge of a specimen)."""
+        segs = [m.bnd_nodes + off for m, _, off in self._meshes]
+        segs = np.vstack(segs).astype(np.int64) if segs else np.zeros((0, 2), np.int64)
+        x = self.deformable_x()
+        ok = np.asarray(predicate(x[:, 0], x[:, 1]), dtype=bool) if len(x) else np.zeros(0, bool)
+        segs = segs[ok[segs[:, 0]] & ok[segs[:, 1]]] if len(segs) else segs
+        require(len(segs) > 0, "segments", "none", "a predicate that holds on boundary segments")
+        return segs
+
     # ----------------------------------------------------------------- node loads
     def fix(self, nodes, dofs: str = "xy") -> None:
         """Fix DOFs (velocity 0) of a node set (predicate, mask or indices)."""

@@ -155,6 +155,9 @@ class TestSpec(_Strict):
     shear_velocity_reference_stress: Pos | None = None
     max_shear_displacement: Pos = 2.0e-3  #: [m]
     shear_plane_y: Real | None = None  #: [m]; default mid-height
+    #: direct shear: "platen" = a rigid top platen servo-held at normal_stress; "traction" =
+    #: normal_stress as a dead load on the specimen's top, free to deform and tilt
+    normal_loading: Literal["platen", "traction"] = "platen"
     platen_velocity: Pos = 0.02  #: ucs / brazilian [m/s]
     #: ucs / brazilian: friction of the platen contacts [deg]; 0 = smooth platens (ends free
     #: to expand, as a velocity applied to the end gridpoints in UDEC)

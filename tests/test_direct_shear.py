@@ -11,8 +11,10 @@ from dfem.scene import load_scene
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def test_persistent_joint_peak_is_friction():
-    """k = 1, c = T = 0, 30 degrees: peak and residual shear stress = sigma_n tan 30.
+@pytest.mark.parametrize("loading", ["platen", "traction"])
+def test_persistent_joint_peak_is_friction(loading):
+    """k = 1, c = T = 0, 30 degrees: peak and residual shear stress = sigma_n tan 30, with
+    the normal stress held by the servo platen and as a dead traction on the top.
 
     Coarse blocks (12 mm) and 0.8 mm of shear keep it to seconds. Without damping relative
     to the imposed motion of the upper half, this peak measured 1.065 sigma_n tan 30 (local
@@ -32,9 +34,11 @@ def test_persistent_joint_peak_is_friction():
             "mesh.zone_size=0.006",
             "output.vtu_every=0",
             "output.history_every=200",
+            f'test.normal_loading="{loading}"',
         ],
     )
     res = run_scene(scene, None, progress=False, pictures=False)
+    assert res["normal_loading"] == loading
     friction = sn * math.tan(math.radians(30.0))
     # 3 %: the issue's tolerance for the persistent-joint peak
     assert res["peak_shear_stress"] == pytest.approx(friction, rel=0.03)

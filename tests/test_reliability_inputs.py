@@ -54,6 +54,9 @@ BAD_CLI = [
     (["--set", "joints.0.aperture=-1"], "joints.0.aperture"),
     (["--set", "mesh.zone_size=1e-6"], "mesh.zone_size"),  # was a hang (10^10 zones)
     (["--set", "mesh=3"], "mesh"),
+    (["--set", 'test.normal_loading="weights"'], "test.normal_loading"),
+    (["--set", 'test.normal_loading="traction"', "--set", "test.normal_stiffness=1e10"],
+     "test.normal_loading"),
     (["--set", "test.shear_velocity_reference_stress=-1e6"],
      "test.shear_velocity_reference_stress"),
     # the stress-scaled velocity needs a normal stress to scale with

@@ -83,6 +83,13 @@ def build(scene: Scene) -> LabTest:
             f"must lie inside the specimen, in ({0.1 * H:g}, {0.9 * H:g}) m",
         )
     v = shear_velocity(t)
+    traction = t.normal_loading == "traction"
+    if traction and t.normal_stiffness is not None:
+        raise DfemInputError(
+            "test.normal_loading", t.normal_loading,
+            'constant normal stiffness (test.normal_stiffness) needs the servo platen: '
+            'normal_loading = "platen"',
+        )
     gap = BOX_GAP_FRACTION * H
     tw = WALL_FRACTION * H
     clear = PLATEN_CLEARANCE_FRACTION * W
@@ -96,37 +103,62 @@ def build(scene: Scene) -> LabTest:
             "lower_right": b.add_rigid(rect(W, 0.0, W + tw, ys - gap / 2), density=rho),
             "upper_left": b.add_rigid(rect(-tw, ys + gap / 2, 0.0, 1.5 * H), density=rho),
             "upper_right": b.add_rigid(rect(W, ys + gap / 2, W + tw, 1.5 * H), density=rho),
-            "platen": b.add_rigid(rect(clear, H, W - clear, H + pt), density=rho),
         }
+        if traction:
+            # the normal stress as a dead load on the specimen's top boundary, the top free
+            # to deform and tilt (UDEC's stress boundary): no platen
+            on_top = lambda x, y: y > H * (1 - 1e-9)  # noqa: E731
+            top_nodes.extend(np.flatnonzero(on_top(*b.deformable_x().T)).tolist())
+            if not top_nodes:
+                raise DfemInputError(
+                    "test.normal_loading", t.normal_loading,
+                    'a traction needs deformable blocks along the specimen\'s top (not '
+                    'tessellation.outer = "rigid" there): use normal_loading = "platen"',
+                )
+            b.apply_traction(b.segments_where(on_top), (0.0, -float(t.normal_stress)))
+        else:
+            ids["platen"] = b.add_rigid(rect(clear, H, W - clear, H + pt), density=rho)
         for k in ("base", "lower_left", "lower_right"):
             b.fix_body(ids[k])
         # consolidation first: the upper box stands still until the servo holds the normal
         # stress; prepare() below then sets the shear velocity
         for k in ("upper_left", "upper_right"):
             b.set_body_velocity(ids[k], x=0.0, y=0.0, r=0.0)
-        b.set_body_velocity(ids["platen"], x=0.0, r=0.0)
-        b.servo_body(ids["platen"], "y", t.normal_stress, W, push=-1)
+        if not traction:
+            b.set_body_velocity(ids["platen"], x=0.0, r=0.0)
+            b.servo_body(ids["platen"], "y", t.normal_stress, W, push=-1)
         return ids
 
     walls = ("lower_left", "lower_right", "upper_left", "upper_right")
+    top_nodes: list[int] = []  # filled by add_box with normal_loading = "traction"
     meshed, model, solver, contacts, state, bodies, t_setup = build_common(
         scene, add_box, **body_contacts(scene, walls, 0.0, "box_wall")
     )
-    moving = [bodies["upper_left"], bodies["upper_right"], bodies["platen"]]
-    p = bodies["platen"]
+    moving = [bodies["upper_left"], bodies["upper_right"]] + (
+        [] if traction else [bodies["platen"]])
+    p = None if traction else bodies["platen"]
+    top = np.asarray(top_nodes, dtype=np.int64)
     x_ul0 = float(state.body_q[bodies["upper_left"], 0])
-    ref = {"y_p0": float(state.body_q[p, 1])}  # reset after consolidation (LabTest.stage)
+
+    def top_y(st) -> float:
+        """The top's height: the platen's, or the mean of the top nodes under a traction."""
+        return float(st.node_x[top, 1].mean()) if traction else float(st.body_q[p, 1])
+
+    def normal_stress(st) -> float:
+        return float(t.normal_stress) if traction else float(st.body_f[p, 1]) / W
+
+    ref = {"y_p0": top_y(state)}  # reset after consolidation (LabTest.stage)
 
     kcns = t.normal_stiffness
 
     def measure(st):
         row = common_row(st, solver, contacts)
-        dil = float(st.body_q[p, 1]) - ref["y_p0"]
+        dil = top_y(st) - ref["y_p0"]
         row.update(
             {
                 "shear_displacement": float(st.body_q[bodies["upper_left"], 0]) - x_ul0,
                 "shear_stress": -float(st.body_f[moving, 0].sum()) / W,
-                "normal_stress": float(st.body_f[p, 1]) / W,
+                "normal_stress": normal_stress(st),
                 "normal_displacement": dil,
             }
         )
@@ -148,12 +180,21 @@ def build(scene: Scene) -> LabTest:
 
         target = t.normal_stress
         chunk = 200
-        for _ in range(CONSOLIDATION_MAX_STEPS // chunk):
+        y_start = last = top_y(st)
+        for i in range(CONSOLIDATION_MAX_STEPS // chunk):
             run_with_contacts(solver, st, contacts, chunk, chunk=chunk)
+            if traction:
+                # the dead load is on from the start: consolidated when the top's settlement
+                # over a chunk is below 1 % of the settlement so far
+                y = top_y(st)
+                if i >= 2 and abs(y - last) <= CONSOLIDATION_TOL * abs(y - y_start):
+                    break
+                last = y
+                continue
             sn = float(st.body_f[p, 1]) / W
             if abs(sn - target) <= CONSOLIDATION_TOL * max(target, 1.0):
                 break
-        ref["y_p0"] = float(st.body_q[p, 1])
+        ref["y_p0"] = top_y(st)
         ref["shearing"] = True
         m = solver.model
         vp = np.array(m.body_vpres)
@@ -218,6 +259,7 @@ def build(scene: Scene) -> LabTest:
         loading_velocity=v,
         setup_time_s=t_setup,
         prepare=prepare,
-        info={"box_gap": gap, "shear_plane_y": ys},
+        info={"box_gap": gap, "shear_plane_y": ys, "normal_loading": t.normal_loading},
         stage=ref,
     )
+
