@@ -95,6 +95,13 @@ def _parser() -> argparse.ArgumentParser:
     pp.add_argument("--quick", action="store_true", help="coarse, short runs (a smoke test)")
     pp.add_argument("--workers", type=int, default=None)
     pp.add_argument(
+        "--normal-loading",
+        choices=("platen", "traction"),
+        default="platen",
+        help="how the direct shear studies apply the normal stress: the template's servo"
+        " platen (default), or a traction on the specimen's top (a stress boundary)",
+    )
+    pp.add_argument(
         "--only",
         default=None,
         help="comma-separated studies: ucs, open_joints, closed_joints,"
@@ -197,7 +204,8 @@ def _paper(args) -> int:
     from dfem.labtests.paper import run_paper
 
     only = args.only.split(",") if args.only else None
-    r = run_paper(args.out, quick=args.quick, workers=args.workers, only=only)
+    r = run_paper(args.out, quick=args.quick, workers=args.workers, only=only,
+                  normal_loading=args.normal_loading)
     print(f"{len(r['studies'])} studies in {r['wall_time_s']:.0f} s -> {args.out}/report.md")
     return 0
 

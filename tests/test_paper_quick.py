@@ -27,3 +27,16 @@ def test_paper_quick_subset(tmp_path):
     k0 = [s for s in data["studies"]["persistence"] if s["label"] == "k0"][0]
     assert t1["table"]["peak_mean"] == k0["table"]["peak_mean"]
     assert "run once" in report
+
+
+def test_paper_quick_traction(tmp_path):
+    """--normal-loading traction reaches every direct shear run of the studies and is
+    stated in results.json and the report."""
+    r = run_paper(tmp_path, quick=True, workers=2, progress=False, only=["closed_joints"],
+                  normal_loading="traction")
+    assert r["settings"]["normal_loading"] == "traction"
+    assert "--normal-loading traction" in (tmp_path / "report.md").read_text()
+    runs = list((tmp_path / "closed_joints").rglob("result.json"))
+    assert runs
+    for f in runs:
+        assert json.loads(f.read_text())["normal_loading"] == "traction"

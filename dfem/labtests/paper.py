@@ -109,12 +109,21 @@ def run_paper(
     workers: int | None = None,
     progress: bool | None = None,
     only: list[str] | None = None,
+    normal_loading: str = "platen",
 ) -> dict:
+    """Run the studies into ``outdir``; ``normal_loading`` is the direct shear studies'
+    ``test.normal_loading``: "platen" (the default, the template's servo platen) or
+    "traction" (a stress boundary on the specimen's top, as UDEC's BOUNDARY STRESS applies
+    one; the paper does not say how its Fig. 12 model applies the normal stress). The two
+    are compared in docs/labtests.md, "The paper's studies, measured"."""
+    if normal_loading not in ("traction", "platen"):
+        raise DfemInputError("--normal-loading", normal_loading, '"traction" or "platen"')
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
     base = _base(quick)
     stresses = QUICK_STRESSES if quick else FULL_STRESSES
-    results: dict = {"quick": quick, "settings": settings(), "studies": {}}
+    results: dict = {"quick": quick, "settings": {**settings(), "normal_loading": normal_loading},
+                     "studies": {}}
     t_all = time.perf_counter()
 
     def want(name):
@@ -123,7 +132,7 @@ def run_paper(
     pending: list = []  # (study, label, scene, folder, tasks), run together below
 
     def env(name, sets, label):
-        sc = _ds(base + sets)
+        sc = _ds(base + [f'test.normal_loading="{normal_loading}"'] + sets)
         sub = out / name / label
         entry = {"label": label}
         pending.append((entry, sc, sub, envelope_tasks(sc, stresses, sub)))
@@ -366,17 +375,26 @@ def _velocity_text(s: dict) -> str:
     return f"{v:g} m/s x sqrt(normal stress / {ref / 1e6:g} MPa)"
 
 
+def _loading_text(loading: str) -> str:
+    if loading == "traction":
+        return ("the direct shear normal stress as a traction on the specimen's top (a"
+                " stress boundary, `--normal-loading traction`)")
+    return "the direct shear normal stress held by the template's servo platen"
+
+
 def report(results: dict) -> str:
     st, ck = results["studies"], results["checks"]
     s = results.get("settings") or settings()
     lines = ["# dfem reproduction of the seed paper's studies", ""]
     lines.append(
-        f"Made by `dfem paper{' --quick' if results['quick'] else ''}` in"
+        f"Made by `dfem paper{' --quick' if results['quick'] else ''}"
+        f"{' --normal-loading traction' if s.get('normal_loading') == 'traction' else ''}` in"
         f" {results['wall_time_s']:.0f} s. Table 1 properties (E = 4.5 GPa, flaw friction 37°,"
         " tensile strength 1.1 MPa, kn = 40 GPa/m, ks = 20 GPa/m, aperture 0.1 mm, 7 mm"
         " blocks); 30° for sections 6-8. dfem's choices where the paper is silent: Poisson's"
         " ratio 0.2, density 1200 kg/m³, direct shear specimen 100 x 50 mm, UCS specimen"
-        " 50 x 100 mm, the shear box and platens of the templates"
+        " 50 x 100 mm, the shear box and platens of the templates, "
+        + _loading_text(s.get("normal_loading", "platen"))
         + ("." if results["quick"] else
            "; numerical settings of the example scenes: direct shear"
            f" {s['direct_shear_zone_size'] * 1e3:g} mm zones at {_velocity_text(s)} to"
