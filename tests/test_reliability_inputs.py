@@ -57,6 +57,9 @@ BAD_CLI = [
     (["--set", 'test.normal_loading="weights"'], "test.normal_loading"),
     (["--set", 'test.normal_loading="traction"', "--set", "test.normal_stiffness=1e10"],
      "test.normal_loading"),
+    # a traction needs deformable blocks along the top; rigid outer blocks leave none
+    (["--set", 'test.normal_loading="traction"', "--set", "tessellation.band_width=0.01",
+      "--set", 'tessellation.outer="rigid"'], "test.normal_loading"),
     (["--set", "test.shear_velocity_reference_stress=-1e6"],
      "test.shear_velocity_reference_stress"),
     # the stress-scaled velocity needs a normal stress to scale with
