@@ -25,6 +25,15 @@
   facets take three directions only; on the direct shear / UCS specimens that lattice
   resists collapse 1.4-1.8x more than a random pattern (a cohesionless 7 mm UCS assembly:
   2.23 against 1.63 MPa at 0.005 m/s, 100 against 5 steps; docs/tessellation.md).
+- **Time step too close to the limit of local damping**: with ``solver.damping = "local"``
+  and mass scaling, a ``time_step_safety`` above ``BOUND_SLACK / sqrt(1 + alpha)``. Cundall's
+  local damping makes a decelerating node's force up to (1 + alpha) |F|, so the central
+  difference step is stable only below 1 / sqrt(1 + alpha) of the undamped critical step
+  (0.745 for alpha = 0.8; one degree of freedom, exact). The computed step is a Gershgorin
+  bound, above the true critical step by a slack that ``benchmarks/stability_map.py``
+  measures at about 1.15-1.2 on the direct shear example with mass scaling (which puts
+  half the nodes at the bound): stable at 0.85, unstable at 0.9 for alpha = 0.8 and 0.9.
+  ``BOUND_SLACK`` = 1.15 is the low end of that.
 """
 
 from __future__ import annotations
@@ -38,6 +47,13 @@ STIFF_FACTOR = 10.0
 QUASI_STATIC_FRACTION = 1e-4
 SLIVER_RATIO = 1.0 / 20.0
 HONEYCOMB_ITERATIONS = 20
+BOUND_SLACK = 1.15  #: measured Gershgorin slack of the critical step (stability_map.py)
+
+
+def local_damping_safety(alpha: float) -> float:
+    """The largest time-step safety measured stable with local damping ``alpha`` and mass
+    scaling: ``BOUND_SLACK / sqrt(1 + alpha)`` (0.857 for alpha = 0.8)."""
+    return BOUND_SLACK / math.sqrt(1.0 + alpha)
 
 
 class DfemWarning(UserWarning):
@@ -91,6 +107,17 @@ def scene_warnings(scene, meshed) -> list[str]:
                    f"above {QUASI_STATIC_FRACTION:g}: inertial stresses ~ rho c_p v = "
                    f"{r.density * cp * v / 1e6:.3g} MPa bias the result; use <= "
                    f"{QUASI_STATIC_FRACTION * cp:.3g} m/s for a quasi-static test")
+    so = scene.solver
+    if so.damping == "local" and so.mass_scaling and so.damping_coefficient > 0.0:
+        lim = local_damping_safety(so.damping_coefficient)
+        if so.time_step_safety > lim:
+            out.append(f"solver.time_step_safety = {so.time_step_safety:g} with local damping "
+                       f"{so.damping_coefficient:g} and mass scaling: the central-difference "
+                       f"step with local damping alpha is stable only below 1/sqrt(1 + alpha) "
+                       f"= {1 / math.sqrt(1 + so.damping_coefficient):.3g} of the true critical "
+                       f"step; the computed step is a bound with about 15 % slack, so runs "
+                       f"above about {lim:.2f} of it are expected to go unstable (measured in "
+                       f"benchmarks/stability_map.py): use <= {math.floor(lim * 100) / 100:.2f}")
     ts = scene.tessellation
     if ts.kind == "voronoi" and ts.iterations > HONEYCOMB_ITERATIONS and t.kind != "none":
         out.append(f"tessellation.iterations = {ts.iterations} Lloyd steps make near-regular "

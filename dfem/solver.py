@@ -401,6 +401,10 @@ class Solver:
                     f" s (unscaled {self.info['dt_critical']:.4g} s)")
         else:
             crit = f"computed critical step {self.info['dt_critical']:.4g} s"
+        if self.damping == "local" and self.damping_coefficient > 0.0:
+            a = self.damping_coefficient
+            crit += (f"; with local damping {a:g} the explicit step is stable only below "
+                     f"1/sqrt(1 + {a:g}) = {1 / np.sqrt(1 + a):.3g} of the true critical step")
         msg = (f"unstable run at step {state.step} (t = {state.time:.6g} s): {what}; worst "
                f"block {worst} (largest velocity). dt = {self.dt:.4g} s, {crit}: lower "
                f"solver.time_step_safety (now "

@@ -271,6 +271,11 @@ def test_parameter_warnings(tmp_path):
     sc = load_scene(DS, [*base, "tessellation.iterations=100"])
     w = scene_warnings(sc, mesh_scene(sc))  # Lloyd-converged honeycomb
     assert any("tessellation.iterations = 100" in m for m in w), w
+    # local damping 0.8 with mass scaling (the example's): 0.9 is past the measured limit,
+    # the example's 0.8 (checked above: no warning) is not
+    sc = load_scene(DS, [*base, "solver.time_step_safety=0.9"])
+    w = scene_warnings(sc, mesh_scene(sc))
+    assert any("solver.time_step_safety = 0.9" in m and "local damping" in m for m in w), w
     r = dfem("run", DS, "-o", tmp_path / "w", "--quiet", *SHORT, "--set",
              "test.shear_velocity=1.0", "--set", "test.max_shear_displacement=1e-4")
     assert r.returncode == 0, r.stderr
