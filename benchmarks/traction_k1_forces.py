@@ -1,0 +1,62 @@
+"""Where the normal load goes in a persistent-joint direct shear under a traction top.
+
+An investigation (docs/labtests.md, "With the normal stress as a traction"): the example
+specimen with k = 1 (flaws and joint at 30 degrees), 2.4 MPa, `test.normal_loading =
+"traction"`, sheared 2.5 mm. Prints, per unit width, the rigid bodies' forces and, per
+contact law, the sums of normal and shear force over the contacts (sigma_n and |tau| times
+their tributary lengths).
+
+    python benchmarks/traction_k1_forces.py
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import dfem.contact  # noqa: E402,F401  (before the kernels: a circular import otherwise)
+import dfem.kernels.contacts as kc  # noqa: E402
+from dfem.run import build_test, run_test  # noqa: E402
+from dfem.scene import load_scene  # noqa: E402
+
+SN = 2.4e6
+
+
+def main() -> int:
+    sets = ["materials.flaw.friction_angle=30.0", "materials.flaw.tensile_strength=1.0e6",
+            "materials.joint.friction_angle=30.0", "joints.0.persistence=1.0",
+            f"test.normal_stress={SN}", 'test.normal_loading="traction"',
+            "test.max_shear_displacement=2.5e-3", "output.vtu_every=0", "solver.threads=1"]
+    lab = build_test(load_scene(ROOT / "examples" / "direct_shear.toml", sets))
+    run_test(lab, None, progress=False, pictures=False)
+    w = lab.scene.specimen.width
+    tau = lab.rows[-1]["shear_stress"]
+    print(f"shear stress {tau / 1e6:.4f} MPa = {tau / (SN * math.tan(math.radians(30))):.4f}"
+          f" sigma_n tan 30")
+    print("rigid bodies (base, lower left, lower right, upper left, upper right), "
+          "force / width [MPa] (x, y):")
+    for i, f in enumerate(lab.state.body_f):
+        print(f"  {i}: {f[0] / w / 1e6:+.4f} {f[1] / w / 1e6:+.4f}")
+    c = lab.contacts
+    n = c.count
+    mat = c.ci[:n, kc.CI_MAT]
+    lw = c.cp[:n, kc.CP_LW]
+    sn = c.cs[:n, kc.CS_SN] * lw
+    ts = np.abs(c.cs[:n, kc.CS_TAU]) * lw
+    for g, law in enumerate(c.laws):
+        sel = mat == g
+        if sel.any():
+            print(f"  {law.name}: {sel.sum()} contacts, normal {sn[sel].sum() / w / 1e6:.4f} "
+                  f"MPa, shear {ts[sel].sum() / w / 1e6:.4f} MPa, ratio "
+                  f"{ts[sel].sum() / max(sn[sel].sum(), 1e-30):.4f}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
