@@ -13,6 +13,11 @@ The box is made of rigid blocks around the specimen (width W, height H, shear pl
   ``test.normal_stress`` on the specimen (or, with ``test.normal_stiffness`` k_n given,
   constant normal stiffness: sigma_n = sigma_n0 + k_n * dilation).
 
+With ``test.normal_loading = "traction"`` there is no platen: ``test.normal_stress`` is a
+dead load on the specimen's top edge, which may deform and tilt (a stress boundary); the
+shear load then enters through the upper walls only, the normal displacement is the mean
+rise of the top edge's nodes, and constant normal stiffness is not available.
+
 The box gap is 10 % of H. Box and platen contacts are created by detection. The walls are
 frictionless (wall friction adds to the normal load on the shear plane whenever the
 specimen halves tilt or dilate along them, and biases the strength: measured +3 % on a
