@@ -3,8 +3,8 @@
 An investigation (docs/labtests.md, "With the normal stress as a traction"): the example
 specimen with k = 1 (flaws and joint at 30 degrees), 2.4 MPa, `test.normal_loading =
 "traction"`, sheared 2.5 mm. Prints, per unit width, the rigid bodies' forces and, per
-contact law, the sums of normal and shear force over the contacts (sigma_n and |tau| times
-their tributary lengths).
+contact law, the sums of normal and shear force (sigma_n and |tau| times their tributary
+lengths) over the contacts that join the two halves.
 
     python benchmarks/traction_k1_forces.py
 """
@@ -43,18 +43,30 @@ def main() -> int:
           "force / width [MPa] (x, y):")
     for i, f in enumerate(lab.state.body_f):
         print(f"  {i}: {f[0] / w / 1e6:+.4f} {f[1] / w / 1e6:+.4f}")
-    c = lab.contacts
+    c, m = lab.contacts, lab.model
     n = c.count
     mat = c.ci[:n, kc.CI_MAT]
     lw = c.cp[:n, kc.CP_LW]
     sn = c.cs[:n, kc.CS_SN] * lw
     ts = np.abs(c.cs[:n, kc.CS_TAU]) * lw
+    # which half a contact's node and edge belong to: their block's mean reference height
+    nb = m.node_block()
+    ys = lab.info["shear_plane_y"]
+    upper = np.array([m.node_x0[nb == b, 1].mean() > ys for b in range(nb.max() + 1)])
+    eb = c.et["edge_block"][c.ci[:n, kc.CI_EDGE]]
+    node_up = upper[nb[c.ci[:n, kc.CI_NODE]]]
+    edge_up = np.where(eb >= 0, upper[np.clip(eb, 0, len(upper) - 1)], node_up)
+    cross = node_up != edge_up  # a node of one half on an edge of the other
+    print("contacts across the shear plane, per contact law:")
     for g, law in enumerate(c.laws):
-        sel = mat == g
+        sel = cross & (mat == g)
         if sel.any():
             print(f"  {law.name}: {sel.sum()} contacts, normal {sn[sel].sum() / w / 1e6:.4f} "
-                  f"MPa, shear {ts[sel].sum() / w / 1e6:.4f} MPa, ratio "
+                  f"MPa, sum |tau| {ts[sel].sum() / w / 1e6:.4f} MPa, ratio "
                   f"{ts[sel].sum() / max(sn[sel].sum(), 1e-30):.4f}")
+    tot_n, tot_t = sn[cross].sum() / w, ts[cross].sum() / w
+    print(f"  all: normal {tot_n / 1e6:.4f} MPa, sum |tau| {tot_t / 1e6:.4f} MPa "
+          f"= {tot_t / (SN * math.tan(math.radians(30))):.4f} sigma_n tan 30")
     return 0
 
 
