@@ -67,6 +67,15 @@ def main() -> int:
     tot_n, tot_t = sn[cross].sum() / w, ts[cross].sum() / w
     print(f"  all: normal {tot_n / 1e6:.4f} MPa, sum |tau| {tot_t / 1e6:.4f} MPa "
           f"= {tot_t / (SN * math.tan(math.radians(30))):.4f} sigma_n tan 30")
+    # the same contacts' force on the upper half as a vector (a node's force from cfo is
+    # the force on that node; on the other half's edge it acts with the opposite sign)
+    sign = np.where(node_up, 1.0, -1.0)
+    fx = float((sign * c.cfo[:n, 0])[cross].sum()) / w
+    fy = float((sign * c.cfo[:n, 1])[cross].sum()) / w
+    tilt = 30.0 - math.degrees(math.atan(-fx / fy))
+    print(f"  their net force on the upper half: x {fx / 1e6:+.4f}, y {fy / 1e6:+.4f} MPa, "
+          f"ratio {-fx / fy:.4f}: the faces in contact dip {tilt:.2f} degrees in the shear "
+          f"direction on average (tan(30 - dip) = ratio)")
     return 0
 
 
