@@ -69,6 +69,19 @@ def test_invalid_loads():
         b.apply_traction(np.array([[0, 1]]), (np.nan, 0.0))
 
 
+def test_segments_where_selects_boundary_segments():
+    """ModelBuilder.segments_where: the boundary segments whose two nodes satisfy the
+    predicate, the same as the bnd_edge selection of the top; none is an input error."""
+    x, t = structured_rect(2.0, 1.0, 4, 2)
+    b = ModelBuilder()
+    b.add_blocks(rect_blockmesh(x, t, 2.0, 1.0), material=rock())
+    segs = b.segments_where(lambda x, y: y > 1.0 - 1e-9)
+    top = b.boundary_segments(TOP)
+    assert sorted(map(tuple, segs)) == sorted(map(tuple, top)) and len(segs) == 4
+    with pytest.raises(DfemInputError, match="segments"):
+        b.segments_where(lambda x, y: y > 5.0)
+
+
 def test_lumped_mass_matches_area_over_three():
     x, t = gmsh_rect(1.0, 2.0, 0.3)
     area = BlockMesh.from_blocks([(x, t)]).zone_area()
