@@ -43,6 +43,8 @@ import warnings
 
 import numpy as np
 
+from dfem.solver import local_damping_step_fraction
+
 STIFF_FACTOR = 10.0
 QUASI_STATIC_FRACTION = 1e-4
 SLIVER_RATIO = 1.0 / 20.0
@@ -53,7 +55,7 @@ BOUND_SLACK = 1.15  #: measured Gershgorin slack of the critical step (stability
 def local_damping_safety(alpha: float) -> float:
     """The largest time-step safety measured stable with local damping ``alpha`` and mass
     scaling: ``BOUND_SLACK / sqrt(1 + alpha)`` (0.857 for alpha = 0.8)."""
-    return BOUND_SLACK / math.sqrt(1.0 + alpha)
+    return BOUND_SLACK * local_damping_step_fraction(alpha)
 
 
 class DfemWarning(UserWarning):
@@ -96,12 +98,11 @@ def scene_warnings(scene, meshed) -> list[str]:
     if t.kind == "direct_shear":
         from dfem.labtests.direct_shear import shear_velocity
 
-        vds = shear_velocity(t)
+        v, key = shear_velocity(t), "test.shear_velocity"
+    elif t.kind in ("ucs", "brazilian"):
+        v, key = t.platen_velocity, "test.platen_velocity"
     else:
-        vds = t.shear_velocity
-    v, key = {"direct_shear": (vds, "test.shear_velocity"),
-              "ucs": (t.platen_velocity, "test.platen_velocity"),
-              "brazilian": (t.platen_velocity, "test.platen_velocity")}.get(t.kind, (0.0, ""))
+        v, key = 0.0, ""
     if v > QUASI_STATIC_FRACTION * cp:
         out.append(f"{key} = {v:g} m/s is {v / cp:.2g} of the P-wave speed ({cp:.4g} m/s), "
                    f"above {QUASI_STATIC_FRACTION:g}: inertial stresses ~ rho c_p v = "
@@ -114,7 +115,8 @@ def scene_warnings(scene, meshed) -> list[str]:
             out.append(f"solver.time_step_safety = {so.time_step_safety:g} with local damping "
                        f"{so.damping_coefficient:g} and mass scaling: the central-difference "
                        f"step with local damping alpha is stable only below 1/sqrt(1 + alpha) "
-                       f"= {1 / math.sqrt(1 + so.damping_coefficient):.3g} of the true critical "
+                       f"= {local_damping_step_fraction(so.damping_coefficient):.3g} of the "
+                       f"true critical "
                        f"step; the computed step is a bound with about 15 % slack, so runs "
                        f"above about {lim:.2f} of it are expected to go unstable (measured in "
                        f"benchmarks/stability_map.py): use <= {math.floor(lim * 100) / 100:.2f}")

@@ -11,6 +11,7 @@ Contact hook (issue 4): the contact layer adds its forces inside the kernel loop
 
 from __future__ import annotations
 
+import math
 import warnings
 
 import numba
@@ -39,6 +40,14 @@ PARALLEL_MIN_ZONES = 20_000
 GUARD_FACTOR = 1e6
 
 __all__ = ["InstabilityError", "Solver"]
+
+
+def local_damping_step_fraction(alpha: float) -> float:
+    """The largest stable step of central differences with Cundall's local damping
+    ``alpha``, as a fraction of the undamped critical step: ``1 / sqrt(1 + alpha)`` (a
+    decelerating node's force grows to (1 + alpha) |F|; exact for one degree of freedom,
+    docs/theory.md section 4)."""
+    return 1.0 / math.sqrt(1.0 + alpha)
 
 
 def _ro(a):
@@ -404,7 +413,8 @@ class Solver:
         if self.damping == "local" and self.damping_coefficient > 0.0:
             a = self.damping_coefficient
             crit += (f"; with local damping {a:g} the explicit step is stable only below "
-                     f"1/sqrt(1 + {a:g}) = {1 / np.sqrt(1 + a):.3g} of the true critical step")
+                     f"1/sqrt(1 + {a:g}) = {local_damping_step_fraction(a):.3g} of the true "
+                     f"critical step")
         msg = (f"unstable run at step {state.step} (t = {state.time:.6g} s): {what}; worst "
                f"block {worst} (largest velocity). dt = {self.dt:.4g} s, {crit}: lower "
                f"solver.time_step_safety (now "

@@ -214,8 +214,6 @@ def test_servo_holds_platen_stress():
     assert np.all(np.isfinite(fy)) and fy.max() < 1.5 * sigma * w  # no wild overshoot
 
 
-
-
 def test_pi_servo_removes_the_lag_of_a_retreating_platen():
     """A proportional servo lags a steadily retreating specimen by v / gain in force; the
     default PI servo (integral time 8 / gain factor = 40 steps) holds the target."""

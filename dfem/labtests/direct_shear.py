@@ -112,7 +112,9 @@ def build(scene: Scene) -> LabTest:
         if traction:
             # the normal stress as a dead load on the specimen's top boundary, the top free
             # to deform and tilt (UDEC's stress boundary): no platen
-            on_top = lambda x, y: y > H * (1 - 1e-9)  # noqa: E731
+            def on_top(x, y):
+                return y > H * (1 - 1e-9)
+
             top_nodes.extend(np.flatnonzero(on_top(*b.deformable_x().T)).tolist())
             if not top_nodes:
                 raise DfemInputError(
@@ -175,7 +177,7 @@ def build(scene: Scene) -> LabTest:
         """Constant normal stiffness: sigma_n0 + k_n * dilation once shearing has begun."""
         if not ref.get("shearing"):
             return float(t.normal_stress)
-        return max(t.normal_stress + kcns * (float(st.body_q[p, 1]) - ref["y_p0"]), 0.0)
+        return max(t.normal_stress + kcns * (top_y(st) - ref["y_p0"]), 0.0)
 
     dmax = t.max_shear_displacement
 
@@ -192,12 +194,11 @@ def build(scene: Scene) -> LabTest:
                 # the dead load is on from the start: consolidated when the top's settlement
                 # over a chunk is below 1 % of the settlement so far
                 y = top_y(st)
-                if i >= 2 and abs(y - last) <= CONSOLIDATION_TOL * abs(y - y_start):
-                    break
+                done = i >= 2 and abs(y - last) <= CONSOLIDATION_TOL * abs(y - y_start)
                 last = y
-                continue
-            sn = float(st.body_f[p, 1]) / W
-            if abs(sn - target) <= CONSOLIDATION_TOL * max(target, 1.0):
+            else:
+                done = abs(normal_stress(st) - target) <= CONSOLIDATION_TOL * max(target, 1.0)
+            if done:
                 break
         ref["y_p0"] = top_y(st)
         ref["shearing"] = True
@@ -267,4 +268,3 @@ def build(scene: Scene) -> LabTest:
         info={"box_gap": gap, "shear_plane_y": ys, "normal_loading": t.normal_loading},
         stage=ref,
     )
-

@@ -115,9 +115,8 @@ def run_paper(
     ``test.normal_loading``: "platen" (the default, the template's servo platen) or
     "traction" (a stress boundary on the specimen's top, as UDEC's BOUNDARY STRESS applies
     one; the paper does not say how its Fig. 12 model applies the normal stress). The two
-    are compared in docs/labtests.md, "The paper's studies, measured"."""
-    if normal_loading not in ("traction", "platen"):
-        raise DfemInputError("--normal-loading", normal_loading, '"traction" or "platen"')
+    are compared in docs/labtests.md, "The paper's studies, measured". Any other value is
+    the scene's input error on ``test.normal_loading``."""
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
     base = _base(quick)
