@@ -101,6 +101,8 @@ def _parser() -> argparse.ArgumentParser:
         help="how the direct shear studies apply the normal stress: the template's servo"
         " platen (default), or a traction on the specimen's top (a stress boundary)",
     )
+    pp.add_argument("--seeds", type=int, default=1,
+                    help="Voronoi seeds per direct shear point (mean and spread reported)")
     pp.add_argument(
         "--only",
         default=None,
@@ -205,7 +207,7 @@ def _paper(args) -> int:
 
     only = args.only.split(",") if args.only else None
     r = run_paper(args.out, quick=args.quick, workers=args.workers, only=only,
-                  normal_loading=args.normal_loading)
+                  normal_loading=args.normal_loading, seeds=args.seeds)
     print(f"{len(r['studies'])} studies in {r['wall_time_s']:.0f} s -> {args.out}/report.md")
     return 0
 

@@ -40,3 +40,35 @@ def test_paper_quick_traction(tmp_path):
     assert runs
     for f in runs:
         assert json.loads(f.read_text())["normal_loading"] == "traction"
+
+
+def test_paper_quick_seeds(tmp_path):
+    """--seeds 2: every direct shear point runs on two tessellations; the tables are the
+    means over them, and the persistence check is also made on each seed alone."""
+    r = run_paper(tmp_path, quick=True, workers=2, progress=False, only=["persistence"],
+                  seeds=2)
+    assert r["settings"]["seeds"] == 2
+    for s in r["studies"]["persistence"]:
+        t = s["table"]
+        assert t["runs"] == [2, 2]
+        for i, sn in enumerate(t["normal_stress"]):
+            peaks = [row["peak_shear_stress"] for row in s["rows"] if row["normal_stress"] == sn]
+            assert sorted(row["seed"] for row in s["rows"] if row["normal_stress"] == sn) == [1, 2]
+            # the table is the mean of exactly these two runs (float arithmetic only)
+            assert abs(t["peak_mean"][i] - sum(peaks) / 2) <= 1e-9 * abs(t["peak_mean"][i])
+    each = r["checks"]["persistence"]["strength_falls_with_k_each_seed"]
+    assert set(each) == {"1", "2"} and all(len(v) == 2 for v in each.values())
+    report = (tmp_path / "report.md").read_text()
+    assert "--seeds 2" in report and "mean ± standard deviation over 2 Voronoi seeds" in report
+
+
+def test_paper_seeds_input_error(tmp_path):
+    """A bad seed count is an input error naming the option, before anything is written."""
+    import pytest
+
+    from dfem.errors import DfemInputError
+
+    out = tmp_path / "out"
+    with pytest.raises(DfemInputError, match="--seeds"):
+        run_paper(out, quick=True, seeds=0)
+    assert not out.exists()

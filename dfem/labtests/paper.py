@@ -110,18 +110,28 @@ def run_paper(
     progress: bool | None = None,
     only: list[str] | None = None,
     normal_loading: str = "platen",
+    seeds: int = 1,
 ) -> dict:
     """Run the studies into ``outdir``; ``normal_loading`` is the direct shear studies'
     ``test.normal_loading``: "platen" (the default, the template's servo platen) or
     "traction" (a stress boundary on the specimen's top, as UDEC's BOUNDARY STRESS applies
     one; the paper does not say how its Fig. 12 model applies the normal stress). The two
     are compared in docs/labtests.md, "The paper's studies, measured". Any other value is
-    the scene's input error on ``test.normal_loading``."""
+    the scene's input error on ``test.normal_loading``.
+
+    ``seeds``: every direct shear point runs on that many Voronoi tessellations (the
+    example's seed and the next ones); tables, figures and checks use the mean over them
+    (with the standard deviation), and the persistence check also says whether each
+    tessellation on its own is ordered. The UCS calibration stays on the example's seed."""
+    if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
+        raise DfemInputError("--seeds", seeds, "must be an integer >= 1")
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
     base = _base(quick)
     stresses = QUICK_STRESSES if quick else FULL_STRESSES
-    results: dict = {"quick": quick, "settings": {**settings(), "normal_loading": normal_loading},
+    results: dict = {"quick": quick,
+                     "settings": {**settings(), "normal_loading": normal_loading,
+                                  "seeds": seeds},
                      "studies": {}}
     t_all = time.perf_counter()
 
@@ -134,7 +144,7 @@ def run_paper(
         sc = _ds(base + [f'test.normal_loading="{normal_loading}"'] + sets)
         sub = out / name / label
         entry = {"label": label}
-        pending.append((entry, sc, sub, envelope_tasks(sc, stresses, sub)))
+        pending.append((entry, sc, sub, envelope_tasks(sc, stresses, sub, seeds=seeds)))
         return entry
 
     for name, aperture in (("open_joints", 1e-4), ("closed_joints", 0.0)):
@@ -309,6 +319,22 @@ def checks(results: dict) -> dict:
         mat = np.array([peaks[p[i]["label"]] for i in order])
         out["strength_falls_with_k"] = bool(np.all(np.diff(mat, axis=0) <= 0))
         out["strength_falls_with_k_per_stress"] = np.all(np.diff(mat, axis=0) <= 0, axis=0).tolist()
+        seeds = sorted({r["seed"] for r in p[0]["rows"]})
+        if len(seeds) > 1:
+            # the same check on each tessellation alone: the mean can be ordered where a
+            # single specimen is not (seed scatter larger than the gap between two k)
+            each = {}
+            for seed in seeds:
+                m = np.array([[r["peak_shear_stress"]
+                               for r in sorted(p[i]["rows"], key=lambda r: r["normal_stress"])
+                               if r["seed"] == seed] for i in order])
+                each[str(seed)] = np.all(np.diff(m, axis=0) <= 0, axis=0).tolist()
+            out["strength_falls_with_k_each_seed"] = each
+            if k1:
+                r1 = [r for r in k1[0]["rows"]]
+                out["k1_largest_error_of_a_seed"] = float(max(
+                    abs(r["peak_shear_stress"] / (r["normal_stress"] * math.tan(math.radians(30)))
+                        - 1) for r in r1))
         c["persistence"] = out
     if "tensile_strength" in st:
         t = _peaks(st["tensile_strength"])
@@ -336,7 +362,11 @@ def figures(results: dict, out: Path) -> None:
         fig, ax = plt.subplots(figsize=(6, 4.5), dpi=150)
         for s in study:
             sn = np.array(s["table"]["normal_stress"]) * 1e-6
-            ax.plot(sn, np.array(s["table"]["peak_mean"]) * 1e-6, "o-", label=s["label"])
+            mean = np.array(s["table"]["peak_mean"]) * 1e-6
+            line, = ax.plot(sn, mean, "o-", label=s["label"])
+            if max(s["table"]["runs"]) > 1:  # the spread over seeds (one standard deviation)
+                ax.errorbar(sn, mean, yerr=np.array(s["table"]["peak_std"]) * 1e-6, fmt="none",
+                            ecolor=line.get_color(), capsize=3, lw=1)
         if name == "persistence":
             g = np.linspace(0, max(FULL_STRESSES) * 1.05, 50)
             ax.plot(g * 1e-6, g * math.tan(math.radians(30)) * 1e-6, "k--", lw=1, label="σ tan 30°")
@@ -384,10 +414,12 @@ def _loading_text(loading: str) -> str:
 def report(results: dict) -> str:
     st, ck = results["studies"], results["checks"]
     s = results.get("settings") or settings()
+    n_seeds = s.get("seeds", 1)
     lines = ["# dfem reproduction of the seed paper's studies", ""]
     lines.append(
         f"Made by `dfem paper{' --quick' if results['quick'] else ''}"
-        f"{' --normal-loading traction' if s.get('normal_loading') == 'traction' else ''}` in"
+        f"{' --normal-loading traction' if s.get('normal_loading') == 'traction' else ''}"
+        f"{f' --seeds {n_seeds}' if n_seeds > 1 else ''}` in"
         f" {results['wall_time_s']:.0f} s. Table 1 properties (E = 4.5 GPa, flaw friction 37°,"
         " tensile strength 1.1 MPa, kn = 40 GPa/m, ks = 20 GPa/m, aperture 0.1 mm, 7 mm"
         " blocks); 30° for sections 6-8. dfem's choices where the paper is silent: Poisson's"
@@ -402,6 +434,14 @@ def report(results: dict) -> str:
            f" {s['lloyd_iterations']} Lloyd steps, mass scaling"
            f" {'on' if s['mass_scaling'] else 'off'}.")
     )
+    if n_seeds > 1:
+        lines += [
+            "",
+            f"Every direct shear point ran on {n_seeds} Voronoi tessellations (the example's"
+            f" seed and the next {n_seeds - 1}); the tables and figures give the mean and the"
+            " standard deviation over them, and the checks use the mean. The UCS calibration"
+            " ran on the example's seed.",
+        ]
     if results["quick"]:
         lines += [
             "",
@@ -464,27 +504,36 @@ def report(results: dict) -> str:
             "",
         ]
         sn = study[0]["table"]["normal_stress"]
+        many = max(study[0]["table"]["runs"]) > 1
         lines.append("| case | " + " | ".join(f"{s * 1e-6:.2f} MPa" for s in sn) + " |")
         lines.append("|---|" + "---|" * len(sn))
         for s in study:
+            t = s["table"]
             lines.append(
                 f"| {s['label']} | "
-                + " | ".join(f"{p * 1e-6:.3f}" for p in s["table"]["peak_mean"])
+                + " | ".join(f"{p * 1e-6:.3f}" + (f" ± {d * 1e-6:.3f}" if many else "")
+                             for p, d in zip(t["peak_mean"], t["peak_std"], strict=True))
                 + " |"
             )
         lines.append("")
-        lines.append("Peak shear stress [MPa] at each normal stress.")
+        lines.append(
+            "Peak shear stress [MPa] at each normal stress"
+            + (f": mean ± standard deviation over {max(study[0]['table']['runs'])} Voronoi"
+               " seeds." if many else ".")
+        )
         for s in study:
             if s.get("same_runs_as"):
                 # study/label: the run folder relative to the report (it lies beside it)
                 rel = "/".join(Path(s["same_runs_as"]).parts[-2:])
                 lines.append(f"{s['label']}: the same scene as `{rel}`, run once.")
-            hard = [r["normal_stress"] * 1e-6 for r in s["rows"] if not r.get("peak_reached", True)]
+            hard = [r for r in s["rows"] if not r.get("peak_reached", True)]
             if hard:
                 lines.append(
                     f"{s['label']}: still hardening at the end of the run (the maximum at"
                     " `max_shear_displacement` is reported) at "
-                    + ", ".join(f"{x:.2f}" for x in hard) + " MPa."
+                    + ", ".join(f"{r['normal_stress'] * 1e-6:.2f}"
+                                + (f" (seed {r['seed']})" if many else "") for r in hard)
+                    + " MPa."
                 )
         if name in ck:
             lines += ["", "dfem's checks: `" + json.dumps(ck[name], default=float) + "`"]
