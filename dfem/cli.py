@@ -75,6 +75,9 @@ def _parser() -> argparse.ArgumentParser:
         help="comma-separated normal stresses [Pa] (default 0.3 to 2.4 MPa)",
     )
     e.add_argument("--seeds", type=int, default=1, help="Voronoi seeds per normal stress")
+    e.add_argument("--reuse", action="store_true",
+                   help="read back runs already finished in OUT (same scene and dfem"
+                   " version) instead of running them again")
     e.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
     e.add_argument(
         "--dask",
@@ -103,6 +106,9 @@ def _parser() -> argparse.ArgumentParser:
     )
     pp.add_argument("--seeds", type=int, default=1,
                     help="Voronoi seeds per direct shear point (mean and spread reported)")
+    pp.add_argument("--reuse", action="store_true",
+                    help="read back direct shear runs already finished in OUT (same scene"
+                    " and dfem version) instead of running them again")
     pp.add_argument(
         "--only",
         default=None,
@@ -177,11 +183,15 @@ def _envelope(args) -> int:
 
     scene = load_scene(args.scene, args.set)
     sn = parse_stresses(args.normal_stress)
-    res = envelope(scene, sn, args.out, seeds=args.seeds, workers=args.workers, dask=args.dask)
+    res = envelope(scene, sn, args.out, seeds=args.seeds, workers=args.workers, dask=args.dask,
+                   reuse=args.reuse)
     print("normal stress [MPa]  peak shear stress [MPa] (mean +- std over seeds)")
     m = res["mean"]
     for s, p, d in zip(m["normal_stress"], m["peak_mean"], m["peak_std"], strict=True):
         print(f"  {s * 1e-6:8.3f}  {p * 1e-6:8.4f} +- {d * 1e-6:.4f}")
+    reused = sum(bool(r.get("reused")) for r in res["rows"])
+    if reused:
+        print(f"  {reused} of {len(res['rows'])} runs read back from {args.out} (--reuse)")
     print(f"  -> {args.out}/envelope.csv, envelope.png")
     return 0
 
@@ -207,7 +217,7 @@ def _paper(args) -> int:
 
     only = args.only.split(",") if args.only else None
     r = run_paper(args.out, quick=args.quick, workers=args.workers, only=only,
-                  normal_loading=args.normal_loading, seeds=args.seeds)
+                  normal_loading=args.normal_loading, seeds=args.seeds, reuse=args.reuse)
     print(f"{len(r['studies'])} studies in {r['wall_time_s']:.0f} s -> {args.out}/report.md")
     return 0
 

@@ -393,6 +393,17 @@ def scene_from_dict(data: dict) -> Scene:
         raise _as_input_error(exc, Scene) from None
 
 
+def scene_fingerprint(scene: Scene) -> str:
+    """SHA-256 of the scene's canonical JSON (every key, defaults filled in): two runs with
+    the same fingerprint and dfem version ran the same input. Written to ``result.json``
+    (``scene_sha256``) so that sweeps can reuse finished runs (``--reuse``)."""
+    import hashlib
+    import json
+
+    text = json.dumps(scene.model_dump(mode="json"), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
 def load_scene(path: str | Path, sets: list[str] | dict | None = None) -> Scene:
     """Read a TOML scene file, apply ``--set`` overrides, validate."""
     path = Path(path)

@@ -56,3 +56,40 @@ def test_analytic_branches_of_the_scene():
     assert kw(1e6) == pytest.approx(
         0.5 * (1e6 * 0.5773502691896258) + 0.5 * (c + 1e6 * tan37), rel=1e-12
     )
+
+
+def test_reuse_reads_back_finished_runs_of_the_same_scene(tmp_path):
+    """--reuse: a finished run of the same scene is read back, not run again; a run of
+    another scene, or one whose result.json was cut short, runs again."""
+    import json
+
+    scene = load_scene(ROOT / "examples" / "direct_shear.toml", SETS)
+    out = tmp_path / "env"
+    first = envelope(scene, [0.5e6], out, seeds=2, workers=2, progress=False)
+    assert not any(r["reused"] for r in first["rows"])
+    again = envelope(scene, [0.5e6], out, seeds=2, workers=2, progress=False, reuse=True)
+    assert all(r["reused"] for r in again["rows"])
+    assert [r["peak_shear_stress"] for r in again["rows"]] == \
+        [r["peak_shear_stress"] for r in first["rows"]]
+    # one run's result.json cut short (an interrupted write): that run alone runs again
+    cut = out / "sn_0.500MPa_seed_2" / "result.json"
+    cut.write_text(cut.read_text()[:50])
+    third = envelope(scene, [0.5e6], out, seeds=2, workers=2, progress=False, reuse=True)
+    assert [r["reused"] for r in third["rows"]] == [True, False]
+    assert third["rows"][1]["peak_shear_stress"] == first["rows"][1]["peak_shear_stress"]
+    assert "scene_sha256" in json.loads(cut.read_text())
+    # another scene (a different flaw cohesion) in the same folder: nothing is reused
+    other = load_scene(ROOT / "examples" / "direct_shear.toml",
+                       [*SETS, "materials.flaw.cohesion=2.0e6"])
+    fourth = envelope(other, [0.5e6], out, seeds=2, workers=2, progress=False, reuse=True)
+    assert not any(r["reused"] for r in fourth["rows"])
+
+
+def test_scene_fingerprint_follows_every_key():
+    from dfem.scene import scene_fingerprint
+
+    a = load_scene(ROOT / "examples" / "direct_shear.toml", SETS)
+    b = load_scene(ROOT / "examples" / "direct_shear.toml", SETS)
+    c = load_scene(ROOT / "examples" / "direct_shear.toml", [*SETS, "tessellation.seed=2"])
+    assert scene_fingerprint(a) == scene_fingerprint(b)
+    assert scene_fingerprint(a) != scene_fingerprint(c)

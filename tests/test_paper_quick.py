@@ -72,3 +72,16 @@ def test_paper_seeds_input_error(tmp_path):
     with pytest.raises(DfemInputError, match="--seeds"):
         run_paper(out, quick=True, seeds=0)
     assert not out.exists()
+
+
+def test_paper_reuse_counts_the_runs_read_back(tmp_path):
+    """--reuse into the folder of an earlier run reads every direct shear run back and
+    the report says so (its time is then not the reproduction's cost)."""
+    first = run_paper(tmp_path, quick=True, workers=2, progress=False, only=["closed_joints"])
+    assert first["runs_reused"] == 0 and first["runs"] == 2
+    again = run_paper(tmp_path, quick=True, workers=2, progress=False, only=["closed_joints"],
+                      reuse=True)
+    assert again["runs_reused"] == again["runs"] == 2
+    assert again["studies"]["closed_joints"][0]["table"] == \
+        first["studies"]["closed_joints"][0]["table"]
+    assert "2 of the 2 direct shear runs were read back" in (tmp_path / "report.md").read_text()

@@ -78,21 +78,26 @@ def envelope(
     dask: str | None = None,
     progress: bool | None = None,
     pictures: bool = False,
+    reuse: bool = False,
 ) -> dict:
-    """Run the sweep and write envelope.csv / envelope.png; returns the table as a dict."""
+    """Run the sweep and write envelope.csv / envelope.png; returns the table as a dict.
+
+    ``reuse``: runs already finished in ``outdir`` with the same scene and dfem version are
+    read back instead of run again (an interrupted or extended sweep goes on where it was)."""
     if scene.test.kind != "direct_shear":
         raise DfemInputError("test.kind", scene.test.kind, 'an envelope needs "direct_shear"')
     if not isinstance(seeds, int) or seeds < 1:
         raise DfemInputError("--seeds", seeds, "must be an integer >= 1")
     out = Path(outdir)
-    tasks = envelope_tasks(scene, normal_stresses, out, seeds=seeds, pictures=pictures)
+    tasks = envelope_tasks(scene, normal_stresses, out, seeds=seeds, pictures=pictures,
+                           reuse=reuse)
     out.mkdir(parents=True, exist_ok=True)
     results = run_tasks(tasks, workers=workers, dask=dask, progress=progress)
     return envelope_finish(scene, results, out)
 
 
 def envelope_tasks(scene: Scene, normal_stresses, out: Path, *, seeds: int = 1,
-                   pictures: bool = False) -> list[dict]:
+                   pictures: bool = False, reuse: bool = False) -> list[dict]:
     """The sweep's run tasks (one per normal stress and seed), for :func:`run_tasks`."""
     base_seed = scene.tessellation.seed
     return [
@@ -101,6 +106,7 @@ def envelope_tasks(scene: Scene, normal_stresses, out: Path, *, seeds: int = 1,
             {"test.normal_stress": float(sn), "tessellation.seed": int(base_seed + k)},
             Path(out) / f"sn_{sn / 1e6:.3f}MPa_seed_{base_seed + k}",
             pictures=pictures,
+            reuse=reuse,
         )
         for sn in normal_stresses
         for k in range(seeds)
@@ -123,6 +129,8 @@ def envelope_finish(scene: Scene, results: list[dict], out: Path) -> dict:
             "cracks_tension": r["cracks"]["tension"],
             "cracks_shear": r["cracks"]["shear"],
             "wall_time_s": r["wall_time_s"],
+            # read back from an earlier sweep into the same folder (--reuse), not run again
+            "reused": bool(r.get("reused", False)),
         }
         for r in results
     ]

@@ -111,6 +111,7 @@ def run_paper(
     only: list[str] | None = None,
     normal_loading: str = "platen",
     seeds: int = 1,
+    reuse: bool = False,
 ) -> dict:
     """Run the studies into ``outdir``; ``normal_loading`` is the direct shear studies'
     ``test.normal_loading``: "platen" (the default, the template's servo platen) or
@@ -122,7 +123,11 @@ def run_paper(
     ``seeds``: every direct shear point runs on that many Voronoi tessellations (the
     example's seed and the next ones); tables, figures and checks use the mean over them
     (with the standard deviation), and the persistence check also says whether each
-    tessellation on its own is ordered. The UCS calibration stays on the example's seed."""
+    tessellation on its own is ordered. The UCS calibration stays on the example's seed.
+
+    ``reuse``: direct shear runs already finished in ``outdir`` with the same scene and dfem
+    version are read back, not run again (the report counts them); the UCS calibration
+    always runs."""
     if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
         raise DfemInputError("--seeds", seeds, "must be an integer >= 1")
     out = Path(outdir)
@@ -144,7 +149,8 @@ def run_paper(
         sc = _ds(base + [f'test.normal_loading="{normal_loading}"'] + sets)
         sub = out / name / label
         entry = {"label": label}
-        pending.append((entry, sc, sub, envelope_tasks(sc, stresses, sub, seeds=seeds)))
+        pending.append((entry, sc, sub, envelope_tasks(sc, stresses, sub, seeds=seeds,
+                                                       reuse=reuse)))
         return entry
 
     for name, aperture in (("open_joints", 1e-4), ("closed_joints", 0.0)):
@@ -229,6 +235,10 @@ def run_paper(
     if cal is not None:
         results["studies"] = {"ucs": cal, **results["studies"]}
     results["wall_time_s"] = time.perf_counter() - t_all
+    rows = [r for v in results["studies"].values() if isinstance(v, list) for e in v
+            for r in e["rows"] if not e.get("same_runs_as")]
+    results["runs_reused"] = sum(bool(r.get("reused")) for r in rows)
+    results["runs"] = len(rows)
     results["checks"] = checks(results)
     figures(results, out)
     (out / "results.json").write_text(json.dumps(results, indent=2, default=float) + "\n")
@@ -434,6 +444,13 @@ def report(results: dict) -> str:
            f" {s['lloyd_iterations']} Lloyd steps, mass scaling"
            f" {'on' if s['mass_scaling'] else 'off'}.")
     )
+    if results.get("runs_reused"):
+        lines += [
+            "",
+            f"{results['runs_reused']} of the {results['runs']} direct shear runs were read"
+            " back from an earlier run into this folder (`--reuse`: the same scene and dfem"
+            " version), so the time above is not the cost of the whole reproduction.",
+        ]
     if n_seeds > 1:
         lines += [
             "",

@@ -26,12 +26,40 @@ def run_task(task: dict) -> dict:
 
     data = apply_overrides(task["scene"], {**task["sets"], "solver.threads": 1})
     scene = scene_from_dict(data)
+    if task.get("reuse") and task.get("outdir"):
+        done = finished_run(task["outdir"], scene)
+        if done is not None:
+            done["overrides"] = task["sets"]
+            return done
     cpu0 = time.process_time()
     res = run_scene(scene, task.get("outdir"), progress=False, pictures=task.get("pictures", False))
     # CPU seconds of the whole run in this process (set-up, loop, outputs): unlike the loop's
     # wall time it does not grow when other work shares the cores
     res["process_cpu_s"] = time.process_time() - cpu0
     res["overrides"] = task["sets"]
+    return res
+
+
+def finished_run(outdir, scene) -> dict | None:
+    """The ``result.json`` of ``outdir`` if it is a finished run of exactly this scene by
+    this dfem version (its ``scene_sha256`` and ``dfem_version``), else None. The result
+    comes back with ``"reused": True`` and no ``process_cpu_s`` (nothing ran)."""
+    import json
+    from pathlib import Path
+
+    from dfem import __version__
+    from dfem.scene import scene_fingerprint
+
+    path = Path(outdir) / "result.json"
+    try:
+        res = json.loads(path.read_text())
+    except (OSError, ValueError):  # not there, or cut short: run it
+        return None
+    if not isinstance(res, dict) or res.get("dfem_version") != __version__ \
+            or res.get("scene_sha256") != scene_fingerprint(scene):
+        return None
+    res["reused"] = True
+    res["process_cpu_s"] = None
     return res
 
 
@@ -100,12 +128,17 @@ def _bar(items, progress):
     return tqdm(items, desc="runs", unit="run", leave=False, file=sys.stderr)
 
 
-def task(scene, sets: dict, outdir: str | Path | None, *, pictures: bool = False) -> dict:
-    """A task for :func:`run_tasks` from a Scene (or plain dict) and overrides."""
+def task(scene, sets: dict, outdir: str | Path | None, *, pictures: bool = False,
+         reuse: bool = False) -> dict:
+    """A task for :func:`run_tasks` from a Scene (or plain dict) and overrides.
+
+    ``reuse``: if ``outdir`` already holds a finished run of the same scene by the same dfem
+    version (:func:`finished_run`), return its result instead of running again."""
     data = scene if isinstance(scene, dict) else scene.model_dump(mode="python", exclude_none=True)
     return {
         "scene": data,
         "sets": dict(sets),
         "outdir": None if outdir is None else str(outdir),
         "pictures": pictures,
+        "reuse": bool(reuse),
     }
