@@ -45,6 +45,42 @@ def test_persistent_joint_peak_is_friction(loading):
     assert res["residual_shear_stress"] == pytest.approx(friction, rel=0.03)
 
 
+def test_persistent_joint_does_not_snag_at_block_junctions():
+    """The example specimen (7 mm blocks, 2 mm zones) with k = 1 on Voronoi seed 3 at
+    0.9 MPa: a Voronoi vertex lies on the joint there, and until the corner rules of
+    2026-12-13 (docs/theory.md 10.4, "Snags at block junctions") a node of the lower half
+    caught on the side face of an upper block and held the shear stress at 1.13-1.14
+    sigma_n tan 30 from 0.6 to 0.8 mm. Checked over the whole sliding stretch, not only at
+    the peak, so a snag anywhere shows."""
+    import numpy as np
+
+    sn = 0.9e6
+    scene = load_scene(
+        ROOT / "examples" / "direct_shear.toml",
+        [
+            "materials.flaw.friction_angle=30.0",
+            "materials.flaw.tensile_strength=1.0e6",
+            "materials.joint.friction_angle=30.0",
+            "joints.0.persistence=1.0",
+            f"test.normal_stress={sn}",
+            "tessellation.seed=3",
+            "test.max_shear_displacement=8.5e-4",
+            "output.vtu_every=0",
+            "solver.threads=1",
+        ],
+    )
+    from dfem.run import build_test, run_test
+
+    lab = build_test(scene)
+    run_test(lab, None, progress=False, pictures=False)
+    d = np.array([r["shear_displacement"] for r in lab.rows])
+    tau = np.array([r["shear_stress"] for r in lab.rows])
+    ratio = tau[d > 0.3e-3] / (sn * math.tan(math.radians(30.0)))
+    # 3 %: the issue's tolerance for the persistent joint, here at every history row once
+    # the joint slides (from 0.3 mm on; measured 0.98-1.00 with the corner rules)
+    assert ratio.max() < 1.03 and ratio.min() > 0.97
+
+
 def test_constant_normal_stiffness_follows_dilation(tmp_path):
     """test.normal_stiffness = k: the normal stress becomes sigma_n0 + k * dilation.
 

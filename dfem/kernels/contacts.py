@@ -51,6 +51,18 @@ FLAG_REBUILD = 1
 #: this far beyond; then it passes to the neighbouring edge if it projects onto it, or it
 #: opens. Continuing (nearly collinear) edges take the point over at once.
 ROUND_FRAC = 0.02
+#: the reach of :func:`vertex_switch`, as a fraction of the edge length: an unbonded point
+#: this close to a vertex of its target may pass to the edge on the other side of it. It
+#: must exceed the steps between neighbouring blocks of a sliding face and the contact
+#: overlaps (tens of um on the 1.6-2 mm boundary edges of the direct shear specimen); at
+#: ROUND_FRAC (2 %, 32-40 um, until 2026-12-13) a node that met the front face of a block
+#: 50-70 um above the block's bottom stayed on the face while the block slid over it, a
+#: snag that held a persistent joint up to 16 % above its friction line (theory.md 10.4)
+VERTEX_FRAC = 0.1
+#: :func:`exit_switch` margin, as a fraction of the edge length (8-10 um on the direct
+#: shear specimen's boundary edges): a penetrating point passes to the neighbouring edge
+#: only when it is less deep behind that one by more than this
+EXIT_MARGIN = 0.005
 #: |sin| of the angle between two edges below which they count as collinear
 COLLINEAR_SIN = 0.02
 
@@ -106,7 +118,7 @@ def vertex_switch(i, x, y, e, s, tx, ty, sides, node_x, edge_nodes, edge_next, e
                   node_bwd, node_fwd):
     """At a vertex of the target, pick the edge that faces the node's own boundary.
 
-    An unbonded contact point within ROUND_FRAC of a vertex may belong to either edge
+    An unbonded contact point within VERTEX_FRAC of a vertex may belong to either edge
     there (a block entering under a corner, or passing round it). It takes the neighbour
     edge if that one is clearly more antiparallel to the node's carried sides (face to
     face) and the node is not deep behind it. Returns the edge to use.
@@ -141,9 +153,37 @@ def vertex_switch(i, x, y, e, s, tx, ty, sides, node_x, edge_nodes, edge_next, e
         return e
     p = edge_nodes[en, 0]
     gap2 = (x - node_x[p, 0]) * ty2 - (y - node_x[p, 1]) * tx2
-    if gap2 < -ROUND_FRAC * ln2:
+    if gap2 < -VERTEX_FRAC * ln2:
         return e
     return en
+
+
+@njit(cache=True)
+def exit_switch(x, y, e, s, tx, ty, ln, node_x, edge_nodes, edge_next, edge_prev):
+    """Inside a corner of the target, take the edge the node is nearest to leaving by.
+
+    A node behind its edge (penetrating) that is also behind the neighbouring edge at the
+    nearer vertex, and less deep there by more than ``EXIT_MARGIN`` x the edge length,
+    belongs to that neighbour: the block pushes it out the shorter way.
+    This lets a node pass over the tip of a block that sticks up out of a sliding surface
+    (a Voronoi vertex on a joint) instead of catching on its flank. The margin keeps a node
+    at a loaded corner (deeper behind the face it rests on than behind the side face only
+    by the elastic overlap of a few um) on its face, and a node on the bisector from
+    switching back and forth. Returns the edge to use.
+    """
+    p = edge_nodes[e, 0]
+    gap = (x - node_x[p, 0]) * ty - (y - node_x[p, 1]) * tx
+    if gap >= 0.0:
+        return e
+    en = edge_next[e] if s > 0.5 else edge_prev[e]
+    s2, tx2, ty2, ln2 = _proj(x, y, en, edge_nodes, node_x)
+    if s2 < 0.0 or s2 > 1.0:
+        return e
+    p2 = edge_nodes[en, 0]
+    gap2 = (x - node_x[p2, 0]) * ty2 - (y - node_x[p2, 1]) * tx2
+    if gap2 < 0.0 and -gap2 < -gap - EXIT_MARGIN * ln:
+        return en
+    return e
 
 
 @njit(cache=True, inline="always")
@@ -159,9 +199,14 @@ def contact_one(c, node_x, node_v, edge_nodes, edge_next, edge_prev, node_bwd, n
     y = node_x[i, 1]
     e, s, beyond, tx, ty, ln = track_edge(x, y, ci[c, CI_EDGE], edge_nodes, edge_next,
                                           edge_prev, node_x)
-    if cm[c, CM_BONDED] == 0 and (s < ROUND_FRAC or s > 1.0 - ROUND_FRAC):
+    if cm[c, CM_BONDED] == 0 and (s < VERTEX_FRAC or s > 1.0 - VERTEX_FRAC):
         e2 = vertex_switch(i, x, y, e, s, tx, ty, cside[c], node_x, edge_nodes, edge_next,
                            edge_prev, node_bwd, node_fwd)
+        if e2 != e:
+            e, s, beyond, tx, ty, ln = track_edge(x, y, e2, edge_nodes, edge_next, edge_prev,
+                                                  node_x)
+    if cm[c, CM_BONDED] == 0:
+        e2 = exit_switch(x, y, e, s, tx, ty, ln, node_x, edge_nodes, edge_next, edge_prev)
         if e2 != e:
             e, s, beyond, tx, ty, ln = track_edge(x, y, e2, edge_nodes, edge_next, edge_prev,
                                                   node_x)
@@ -434,10 +479,16 @@ def _seg_dist(x, y, e, edge_nodes, node_x):
 
 
 #: weight of misalignment in the broad phase's edge choice: score = distance
-#: + ALIGN_WEIGHT (1 - a) L_edge, a = -(node's own boundary direction . edge direction)
-#: (1 face to face, 0 perpendicular). A node in the notch where two blocks meet takes the
-#: face it slides on, not the side face of the next block that is as close.
+#: + ALIGN_WEIGHT (1 - a) ALIGN_FRAC L_edge, a = -(node's own boundary direction . edge
+#: direction) (1 face to face, 0 perpendicular). A node in the notch where two blocks meet
+#: takes the face it slides on, not the side face of the next block that is as close. The
+#: term only breaks near-ties (at most 2 ALIGN_WEIGHT ALIGN_FRAC = 5 % of the edge
+#: length): with the whole edge length (ALIGN_FRAC = 1, until 2026-12-13) it outweighed
+#: real distances, and a node 15 um below a sliding block's bottom edge took that block's
+#: side face 200 um away, a snag that held a persistent joint 14 % above its friction
+#: line (docs/theory.md 10.4)
 ALIGN_WEIGHT = 0.5
+ALIGN_FRAC = 0.05
 
 
 @njit(cache=True)
@@ -470,7 +521,7 @@ def _score(d, e, dirx, diry, edge_nodes, node_x):
     ty = node_x[q, 1] - node_x[p, 1]
     ln = np.sqrt(tx * tx + ty * ty)
     a = -(dirx * tx + diry * ty) / ln
-    return d + ALIGN_WEIGHT * (1.0 - a) * ln
+    return d + ALIGN_WEIGHT * (1.0 - a) * ALIGN_FRAC * ln
 
 
 @njit(cache=True)
