@@ -123,6 +123,15 @@ def vertex_switch(i, x, y, e, s, tx, ty, sides, node_x, edge_nodes, edge_next, e
     edge if that one is clearly more antiparallel to the node's carried sides (face to
     face) and the node is not deep behind it. Returns the edge to use.
     """
+    # the neighbour's geometry first (cheap), the node's side directions only if needed
+    en = edge_next[e] if s > 0.5 else edge_prev[e]
+    s2, tx2, ty2, ln2 = _proj(x, y, en, edge_nodes, node_x)
+    if s2 < -ROUND_FRAC or s2 > 1.0 + ROUND_FRAC:
+        return e
+    p = edge_nodes[en, 0]
+    gap2 = (x - node_x[p, 0]) * ty2 - (y - node_x[p, 1]) * tx2
+    if gap2 < -VERTEX_FRAC * ln2:
+        return e
     dx = 0.0
     dy = 0.0
     for b in range(2):
@@ -143,23 +152,15 @@ def vertex_switch(i, x, y, e, s, tx, ty, sides, node_x, edge_nodes, edge_next, e
         return e
     dx /= dn
     dy /= dn
-    en = edge_next[e] if s > 0.5 else edge_prev[e]
-    s2, tx2, ty2, ln2 = _proj(x, y, en, edge_nodes, node_x)
-    if s2 < -ROUND_FRAC or s2 > 1.0 + ROUND_FRAC:
-        return e
     a1 = -(dx * tx + dy * ty)
     a2 = -(dx * tx2 + dy * ty2)
     if a2 < a1 + 0.1:
-        return e
-    p = edge_nodes[en, 0]
-    gap2 = (x - node_x[p, 0]) * ty2 - (y - node_x[p, 1]) * tx2
-    if gap2 < -VERTEX_FRAC * ln2:
         return e
     return en
 
 
 @njit(cache=True)
-def exit_switch(x, y, e, s, tx, ty, ln, node_x, edge_nodes, edge_next, edge_prev):
+def exit_switch(x, y, e, s, gap, ln, node_x, edge_nodes, edge_next, edge_prev):
     """Inside a corner of the target, take the edge the node is nearest to leaving by.
 
     A node behind its edge (penetrating) that is also behind the neighbouring edge at the
@@ -171,9 +172,12 @@ def exit_switch(x, y, e, s, tx, ty, ln, node_x, edge_nodes, edge_next, edge_prev
     by the elastic overlap of a few um) on its face, and a node on the bisector from
     switching back and forth. Returns the edge to use.
     """
-    p = edge_nodes[e, 0]
-    gap = (x - node_x[p, 0]) * ty - (y - node_x[p, 1]) * tx
     if gap >= 0.0:
+        return e
+    # a node at distance t from the nearer vertex and depth h behind the edge is less deep
+    # behind the neighbour (interior angle theta) only if t < h cot(theta / 2): beyond 8 h
+    # no corner blunter than 14 degrees can take it (contact_one checks this first)
+    if min(s, 1.0 - s) * ln > 8.0 * -gap:
         return e
     en = edge_next[e] if s > 0.5 else edge_prev[e]
     s2, tx2, ty2, ln2 = _proj(x, y, en, edge_nodes, node_x)
@@ -205,16 +209,19 @@ def contact_one(c, node_x, node_v, edge_nodes, edge_next, edge_prev, node_bwd, n
         if e2 != e:
             e, s, beyond, tx, ty, ln = track_edge(x, y, e2, edge_nodes, edge_next, edge_prev,
                                                   node_x)
-    if cm[c, CM_BONDED] == 0:
-        e2 = exit_switch(x, y, e, s, tx, ty, ln, node_x, edge_nodes, edge_next, edge_prev)
+    p = edge_nodes[e, 0]
+    # outward normal of the (counter-clockwise) target block: (ty, -tx)
+    gap = (x - node_x[p, 0]) * ty - (y - node_x[p, 1]) * tx
+    # inside a corner (exit_switch; its cheap bound first: most points are far from one)
+    if cm[c, CM_BONDED] == 0 and gap < 0.0 and min(s, 1.0 - s) * ln <= 8.0 * -gap:
+        e2 = exit_switch(x, y, e, s, gap, ln, node_x, edge_nodes, edge_next, edge_prev)
         if e2 != e:
             e, s, beyond, tx, ty, ln = track_edge(x, y, e2, edge_nodes, edge_next, edge_prev,
                                                   node_x)
+            p = edge_nodes[e, 0]
+            gap = (x - node_x[p, 0]) * ty - (y - node_x[p, 1]) * tx
     ci[c, CI_EDGE] = e
-    p = edge_nodes[e, 0]
     q = edge_nodes[e, 1]
-    # outward normal of the (counter-clockwise) target block: (ty, -tx)
-    gap = (x - node_x[p, 0]) * ty - (y - node_x[p, 1]) * tx
     lost = 0
     if beyond > ROUND_FRAC * ln:  # past a corner and off every edge: open
         gap = max(gap, beyond)
