@@ -11,6 +11,20 @@ from dfem.scene import load_scene
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def _persistent_joint_scene(sn: float, sets: list[str]):
+    """The example scene with a persistent 30 degree joint (k = 1, c = T = 0) and 30 degree
+    flaws at normal stress ``sn``, plus ``sets``; no VTU frames."""
+    return load_scene(ROOT / "examples" / "direct_shear.toml", [
+        "materials.flaw.friction_angle=30.0",
+        "materials.flaw.tensile_strength=1.0e6",
+        "materials.joint.friction_angle=30.0",
+        "joints.0.persistence=1.0",
+        f"test.normal_stress={sn}",
+        "output.vtu_every=0",
+        *sets,
+    ])
+
+
 @pytest.mark.parametrize("loading", ["platen", "traction"])
 def test_persistent_joint_peak_is_friction(loading):
     """k = 1, c = T = 0, 30 degrees: peak and residual shear stress = sigma_n tan 30, with
@@ -21,22 +35,13 @@ def test_persistent_joint_peak_is_friction(loading):
     damping drag on the translating half); with it 0.998.
     """
     sn = 0.5e6
-    scene = load_scene(
-        ROOT / "examples" / "direct_shear.toml",
-        [
-            "materials.flaw.friction_angle=30.0",
-            "materials.flaw.tensile_strength=1.0e6",
-            "materials.joint.friction_angle=30.0",
-            "joints.0.persistence=1.0",
-            f"test.normal_stress={sn}",
-            "test.max_shear_displacement=8e-4",
-            "tessellation.edge_length=0.012",
-            "mesh.zone_size=0.006",
-            "output.vtu_every=0",
-            "output.history_every=200",
-            f'test.normal_loading="{loading}"',
-        ],
-    )
+    scene = _persistent_joint_scene(sn, [
+        "test.max_shear_displacement=8e-4",
+        "tessellation.edge_length=0.012",
+        "mesh.zone_size=0.006",
+        "output.history_every=200",
+        f'test.normal_loading="{loading}"',
+    ])
     res = run_scene(scene, None, progress=False, pictures=False)
     assert res["normal_loading"] == loading
     friction = sn * math.tan(math.radians(30.0))
@@ -49,26 +54,14 @@ def test_persistent_joint_does_not_snag_at_block_junctions():
     """The example specimen (7 mm blocks, 2 mm zones) with k = 1 on Voronoi seed 3 at
     0.9 MPa: a Voronoi vertex lies on the joint there, and until the corner rules of
     2026-12-13 (docs/theory.md 10.4, "Snags at block junctions") a node of the lower half
-    caught on the side face of an upper block and held the shear stress at 1.13-1.14
-    sigma_n tan 30 from 0.6 to 0.8 mm. Checked over the whole sliding stretch, not only at
-    the peak, so a snag anywhere shows."""
+    caught on the side face of an upper block, and the shear stress rose from 0.99 to
+    1.156 sigma_n tan 30 between 0.4 and 0.85 mm (this test on the old kernel). Checked over
+    the whole sliding stretch, not only at the peak, so a snag anywhere shows."""
     import numpy as np
 
     sn = 0.9e6
-    scene = load_scene(
-        ROOT / "examples" / "direct_shear.toml",
-        [
-            "materials.flaw.friction_angle=30.0",
-            "materials.flaw.tensile_strength=1.0e6",
-            "materials.joint.friction_angle=30.0",
-            "joints.0.persistence=1.0",
-            f"test.normal_stress={sn}",
-            "tessellation.seed=3",
-            "test.max_shear_displacement=8.5e-4",
-            "output.vtu_every=0",
-            "solver.threads=1",
-        ],
-    )
+    scene = _persistent_joint_scene(sn, [
+        "tessellation.seed=3", "test.max_shear_displacement=8.5e-4", "solver.threads=1"])
     from dfem.run import build_test, run_test
 
     lab = build_test(scene)

@@ -63,6 +63,11 @@ VERTEX_FRAC = 0.1
 #: shear specimen's boundary edges): a penetrating point passes to the neighbouring edge
 #: only when it is less deep behind that one by more than this
 EXIT_MARGIN = 0.005
+#: a point at distance t from the nearer vertex and depth h behind its edge is less deep
+#: behind the neighbouring edge (interior angle theta) only if t < h cot(theta / 2); the
+#: corner exit is tried within t <= EXIT_REACH h, i.e. for every corner blunter than
+#: 2 atan(1 / EXIT_REACH) = 14 degrees
+EXIT_REACH = 8.0
 #: |sin| of the angle between two edges below which they count as collinear
 COLLINEAR_SIN = 0.02
 
@@ -171,14 +176,10 @@ def exit_switch(x, y, e, s, gap, ln, node_x, edge_nodes, edge_next, edge_prev):
     at a loaded corner (deeper behind the face it rests on than behind the side face only
     by the elastic overlap of a few um) on its face, and a node on the bisector from
     switching back and forth. Returns the edge to use.
+
+    Called by :func:`contact_one` only for an unbonded point that penetrates (``gap`` < 0)
+    and lies within ``EXIT_REACH`` x its depth of the nearer vertex.
     """
-    if gap >= 0.0:
-        return e
-    # a node at distance t from the nearer vertex and depth h behind the edge is less deep
-    # behind the neighbour (interior angle theta) only if t < h cot(theta / 2): beyond 8 h
-    # no corner blunter than 14 degrees can take it (contact_one checks this first)
-    if min(s, 1.0 - s) * ln > 8.0 * -gap:
-        return e
     en = edge_next[e] if s > 0.5 else edge_prev[e]
     s2, tx2, ty2, ln2 = _proj(x, y, en, edge_nodes, node_x)
     if s2 < 0.0 or s2 > 1.0:
@@ -212,8 +213,9 @@ def contact_one(c, node_x, node_v, edge_nodes, edge_next, edge_prev, node_bwd, n
     p = edge_nodes[e, 0]
     # outward normal of the (counter-clockwise) target block: (ty, -tx)
     gap = (x - node_x[p, 0]) * ty - (y - node_x[p, 1]) * tx
-    # inside a corner (exit_switch; its cheap bound first: most points are far from one)
-    if cm[c, CM_BONDED] == 0 and gap < 0.0 and min(s, 1.0 - s) * ln <= 8.0 * -gap:
+    # inside a corner (exit_switch), tried only where it can apply: most points are far
+    # from a vertex compared with their depth
+    if cm[c, CM_BONDED] == 0 and gap < 0.0 and min(s, 1.0 - s) * ln <= EXIT_REACH * -gap:
         e2 = exit_switch(x, y, e, s, gap, ln, node_x, edge_nodes, edge_next, edge_prev)
         if e2 != e:
             e, s, beyond, tx, ty, ln = track_edge(x, y, e2, edge_nodes, edge_next, edge_prev,

@@ -86,14 +86,20 @@ def envelope(
     read back instead of run again (an interrupted or extended sweep goes on where it was)."""
     if scene.test.kind != "direct_shear":
         raise DfemInputError("test.kind", scene.test.kind, 'an envelope needs "direct_shear"')
-    if not isinstance(seeds, int) or seeds < 1:
-        raise DfemInputError("--seeds", seeds, "must be an integer >= 1")
+    check_seeds(seeds)
     out = Path(outdir)
     tasks = envelope_tasks(scene, normal_stresses, out, seeds=seeds, pictures=pictures,
                            reuse=reuse)
     out.mkdir(parents=True, exist_ok=True)
     results = run_tasks(tasks, workers=workers, dask=dask, progress=progress)
     return envelope_finish(scene, results, out)
+
+
+def check_seeds(seeds) -> int:
+    """``--seeds``: an integer >= 1 (DfemInputError naming the option otherwise)."""
+    if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
+        raise DfemInputError("--seeds", seeds, "must be an integer >= 1")
+    return seeds
 
 
 def envelope_tasks(scene: Scene, normal_stresses, out: Path, *, seeds: int = 1,

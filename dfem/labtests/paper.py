@@ -43,7 +43,7 @@ import numpy as np
 
 from dfem.errors import DfemInputError
 from dfem.labtests.calibrate import calibrate
-from dfem.labtests.envelope import envelope_finish, envelope_tasks
+from dfem.labtests.envelope import check_seeds, envelope_finish, envelope_tasks
 from dfem.scene import load_scene
 
 PAPER = {
@@ -128,8 +128,7 @@ def run_paper(
     ``reuse``: direct shear runs already finished in ``outdir`` with the same scene and dfem
     version are read back, not run again (the report counts them); the UCS calibration
     always runs."""
-    if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
-        raise DfemInputError("--seeds", seeds, "must be an integer >= 1")
+    check_seeds(seeds)
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
     base = _base(quick)
@@ -341,10 +340,9 @@ def checks(results: dict) -> dict:
                 each[str(seed)] = np.all(np.diff(m, axis=0) <= 0, axis=0).tolist()
             out["strength_falls_with_k_each_seed"] = each
             if k1:
-                r1 = [r for r in k1[0]["rows"]]
                 out["k1_largest_error_of_a_seed"] = float(max(
                     abs(r["peak_shear_stress"] / (r["normal_stress"] * math.tan(math.radians(30)))
-                        - 1) for r in r1))
+                        - 1) for r in k1[0]["rows"]))
         c["persistence"] = out
     if "tensile_strength" in st:
         t = _peaks(st["tensile_strength"])
