@@ -131,3 +131,28 @@ def test_auto_stiffness_is_eq7_from_the_interface_dzmin():
     kn = eq7_normal_stiffness(ROCK.young_modulus, ROCK.poisson_ratio, mesh.iface_dzmin[0], 2.0)
     assert np.allclose(c.cp[: c.count, 0], kn, rtol=1e-12)
     assert np.allclose(c.cp[: c.count, 1], kn, rtol=1e-12)  # shear "auto" = normal
+
+
+def test_bond_holds_past_the_end_of_its_flaw():
+    """A bonded point carried past its partner's vertex by elastic shear stays bonded.
+
+    The upper block slides 0.6 mm along the 20 mm flaw edges as one rigid step, so the end
+    node of each block ends up 0.6 mm (3 % of the edge, past the 2 % corner rounding) beyond
+    the vertex of the edge it is glued to. The bond is elastic there (tau = ks u = 0.6 GPa <
+    c = 1 GPa): every contact must stay bonded with the same shear stress. Until 2026-12-13
+    the two end points opened at the fixed rounding length instead, which broke the bonds
+    at a flaw's free end by geometry, not by the law (the doubled-strength UCS then fell 11 %
+    short of twice the UCS, docs/theory.md 10.4)."""
+    mesh, model, c = _setup(nx=5)
+    x0 = np.asarray(model.node_x0)
+    u = np.zeros_like(x0)
+    upper = model.node_block() == 1
+    du = 0.6e-3
+    u[upper, 0] = du
+    n = model.node_count
+    c.set_run(1.0)  # dt = 1: the step's displacement increment is u
+    contact_step(x0 + u, np.array(u), np.zeros((n, 2)), c.kernel_args())
+    assert np.all(c.bonded == 1)
+    # round-off only: the same rigid slip at every point, sn from no normal motion
+    assert np.allclose(np.abs(c.tau), KS * du, rtol=1e-9)
+    assert np.allclose(c.sigma_n, 0.0, atol=1e-9 * KS * du)

@@ -85,25 +85,28 @@ def _proj(x, y, e, edge_nodes, node_x):
 
 
 @njit(cache=True, inline="always")
-def track_edge(x, y, e, edge_nodes, edge_next, edge_prev, node_x):
+def track_edge(x, y, e, edge_nodes, edge_next, edge_prev, node_x, bonded):
     """Follow a contact point along its target block: returns (edge, xi, beyond [m]).
 
     ``xi`` is clamped to [0, 1]; ``beyond`` is how far the point lies past the clamped end
-    along the edge (0 on the edge). See ROUND_FRAC for the hand-over rule.
+    along the edge (0 on the edge). See ROUND_FRAC for the hand-over rule. A ``bonded``
+    point is glued to its flaw: it passes only to a continuing (collinear) edge of the same
+    flaw, never round a corner, and a point past the flaw's end stays on its last edge
+    (contact_one does not open it there).
     """
     s, tx, ty, ln = _proj(x, y, e, edge_nodes, node_x)
     for _ in range(8):
         if s > 1.0:
             en = edge_next[e]
             s2, tx2, ty2, ln2 = _proj(x, y, en, edge_nodes, node_x)
-            if s2 > 0.0 and ((s - 1.0) * ln > ROUND_FRAC * ln
+            if s2 > 0.0 and ((bonded == 0 and (s - 1.0) * ln > ROUND_FRAC * ln)
                              or abs(tx * ty2 - ty * tx2) < COLLINEAR_SIN):
                 e, s, tx, ty, ln = en, s2, tx2, ty2, ln2
                 continue
         elif s < 0.0:
             ep = edge_prev[e]
             s2, tx2, ty2, ln2 = _proj(x, y, ep, edge_nodes, node_x)
-            if s2 < 1.0 and (-s * ln > ROUND_FRAC * ln
+            if s2 < 1.0 and ((bonded == 0 and -s * ln > ROUND_FRAC * ln)
                              or abs(tx * ty2 - ty * tx2) < COLLINEAR_SIN):
                 e, s, tx, ty, ln = ep, s2, tx2, ty2, ln2
                 continue
@@ -202,14 +205,15 @@ def contact_one(c, node_x, node_v, edge_nodes, edge_next, edge_prev, node_bwd, n
     i = ci[c, CI_NODE]
     x = node_x[i, 0]
     y = node_x[i, 1]
+    bonded0 = cm[c, CM_BONDED]
     e, s, beyond, tx, ty, ln = track_edge(x, y, ci[c, CI_EDGE], edge_nodes, edge_next,
-                                          edge_prev, node_x)
+                                          edge_prev, node_x, bonded0)
     if cm[c, CM_BONDED] == 0 and (s < VERTEX_FRAC or s > 1.0 - VERTEX_FRAC):
         e2 = vertex_switch(i, x, y, e, s, tx, ty, cside[c], node_x, edge_nodes, edge_next,
                            edge_prev, node_bwd, node_fwd)
         if e2 != e:
             e, s, beyond, tx, ty, ln = track_edge(x, y, e2, edge_nodes, edge_next, edge_prev,
-                                                  node_x)
+                                                  node_x, 0)
     p = edge_nodes[e, 0]
     # outward normal of the (counter-clockwise) target block: (ty, -tx)
     gap = (x - node_x[p, 0]) * ty - (y - node_x[p, 1]) * tx
@@ -219,13 +223,18 @@ def contact_one(c, node_x, node_v, edge_nodes, edge_next, edge_prev, node_bwd, n
         e2 = exit_switch(x, y, e, s, gap, ln, node_x, edge_nodes, edge_next, edge_prev)
         if e2 != e:
             e, s, beyond, tx, ty, ln = track_edge(x, y, e2, edge_nodes, edge_next, edge_prev,
-                                                  node_x)
+                                                  node_x, 0)
             p = edge_nodes[e, 0]
             gap = (x - node_x[p, 0]) * ty - (y - node_x[p, 1]) * tx
     ci[c, CI_EDGE] = e
     q = edge_nodes[e, 1]
     lost = 0
-    if beyond > ROUND_FRAC * ln:  # past a corner and off every edge: open
+    # past a corner and off every edge: open. Not a bonded point: its elastic shear
+    # displacement (tau / ks, up to c / ks = 60 um on Table 1's flaws, twice that with
+    # doubled strengths) carries a node at a flaw's end past the vertex it is glued to;
+    # opening it there (as until 2026-12-13) broke bonds at a fixed length, not by the
+    # law, and the doubled-strength UCS came out 11 % short of twice the UCS
+    if bonded0 == 0 and beyond > ROUND_FRAC * ln:
         gap = max(gap, beyond)
         if cs[c, CS_UN] <= 0.0:  # it was touching: another block may take over, rebuild
             lost = 1
