@@ -49,7 +49,8 @@ FLAG_REBUILD = 1
 #: corner rounding, as a fraction of the edge length: a contact point that leaves its edge
 #: past a vertex stays on it (clamped at the vertex, as on a rounded corner) until it is
 #: this far beyond; then it passes to the neighbouring edge if it projects onto it, or it
-#: opens. Continuing (nearly collinear) edges take the point over at once.
+#: opens. Continuing (nearly collinear) edges take the point over at once. Bonded points
+#: only do the last: they are never handed round a corner or opened (track_edge).
 ROUND_FRAC = 0.02
 #: the reach of :func:`vertex_switch`, as a fraction of the edge length: an unbonded point
 #: this close to a vertex of its target may pass to the edge on the other side of it. It
@@ -208,7 +209,7 @@ def contact_one(c, node_x, node_v, edge_nodes, edge_next, edge_prev, node_bwd, n
     bonded0 = cm[c, CM_BONDED]
     e, s, beyond, tx, ty, ln = track_edge(x, y, ci[c, CI_EDGE], edge_nodes, edge_next,
                                           edge_prev, node_x, bonded0)
-    if cm[c, CM_BONDED] == 0 and (s < VERTEX_FRAC or s > 1.0 - VERTEX_FRAC):
+    if bonded0 == 0 and (s < VERTEX_FRAC or s > 1.0 - VERTEX_FRAC):
         e2 = vertex_switch(i, x, y, e, s, tx, ty, cside[c], node_x, edge_nodes, edge_next,
                            edge_prev, node_bwd, node_fwd)
         if e2 != e:
@@ -219,7 +220,7 @@ def contact_one(c, node_x, node_v, edge_nodes, edge_next, edge_prev, node_bwd, n
     gap = (x - node_x[p, 0]) * ty - (y - node_x[p, 1]) * tx
     # inside a corner (exit_switch), tried only where it can apply: most points are far
     # from a vertex compared with their depth
-    if cm[c, CM_BONDED] == 0 and gap < 0.0 and min(s, 1.0 - s) * ln <= EXIT_REACH * -gap:
+    if bonded0 == 0 and gap < 0.0 and min(s, 1.0 - s) * ln <= EXIT_REACH * -gap:
         e2 = exit_switch(x, y, e, s, gap, ln, node_x, edge_nodes, edge_next, edge_prev)
         if e2 != e:
             e, s, beyond, tx, ty, ln = track_edge(x, y, e2, edge_nodes, edge_next, edge_prev,
