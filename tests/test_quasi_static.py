@@ -7,8 +7,9 @@ same check on the full-size example scenes is measured in docs/labtests.md ("Qua
 loading") by `python benchmarks/quasi_static.py`.
 
 The UCS runs at full size (`test_ucs_at_full_size...` below): its coarse versions are no
-proxy. Halving 0.01 m/s changed the UCS of the full-size example by 0.94 % (benchmarks),
-but by 4.5 % with 10 mm blocks and by 15 % with the 7 mm blocks in 4 mm zones, where the two
+proxy. Halving 0.01 m/s changed the UCS of the full-size example by 1.65 % (benchmarks,
+with the bond fix of docs/theory.md 10.4; 0.94 % before it; on Voronoi seed 2 by 8.2 %,
+docs/labtests.md), but by 4.5 % with 10 mm blocks and by 15 % with the 7 mm blocks in 4 mm zones, where the two
 velocities broke the specimen along different paths (a brittle specimen's peak is
 path-dependent). The full-size pair is the suite's longest test (a few minutes).
 """
