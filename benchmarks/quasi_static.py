@@ -5,7 +5,10 @@ loading velocity v and at v/2 (and v/4 with --quarter), single-threaded, two run
 side, and writes benchmarks/results/quasi_static.json and a markdown table on stdout:
 the peak at each velocity, the change on halving, and the loop time.
 
-    python benchmarks/quasi_static.py [--quarter] [--only ucs,brazilian]
+    python benchmarks/quasi_static.py [--quarter] [--only ucs,brazilian] [--seeds N]
+
+``--seeds N`` repeats each pair on Voronoi seeds 1..N (default: the example's own seed
+only); the JSON then keeps each seed's rows under ``"<template>|seed=<s>"``.
 """
 
 from __future__ import annotations
@@ -33,6 +36,8 @@ def main(argv=None) -> int:
     ap.add_argument("--quarter", action="store_true", help="also run at v/4")
     ap.add_argument("--only", default=",".join(CASES))
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--seeds", type=int, default=0,
+                    help="Voronoi seeds 1..N (0: the example scene's own seed)")
     a = ap.parse_args(argv)
     names = [n for n in a.only.split(",") if n]
     tasks, meta = [], []
@@ -40,9 +45,12 @@ def main(argv=None) -> int:
         f, vkey, key = CASES[name]
         scene = load_scene(ROOT / "examples" / f, ["output.vtu_every=0"])
         v = getattr(scene.test, vkey)
-        for div in (1, 2, 4) if a.quarter else (1, 2):
-            tasks.append(task(scene, {f"test.{vkey}": v / div}, None))
-            meta.append((name, key, v / div))
+        for seed in range(1, a.seeds + 1) if a.seeds else [None]:
+            label = name if seed is None else f"{name}|seed={seed}"
+            extra = {} if seed is None else {"tessellation.seed": seed}
+            for div in (1, 2, 4) if a.quarter else (1, 2):
+                tasks.append(task(scene, {f"test.{vkey}": v / div, **extra}, None))
+                meta.append((label, key, v / div))
     res = run_tasks(tasks, workers=a.workers, progress=False)
     out: dict = {}
     for (name, key, v), r in zip(meta, res, strict=True):

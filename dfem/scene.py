@@ -159,6 +159,10 @@ class TestSpec(_Strict):
     #: normal_stress as a dead load on the specimen's top, free to deform and tilt
     normal_loading: Literal["platen", "traction"] = "platen"
     platen_velocity: Pos = 0.02  #: ucs / brazilian [m/s]
+    #: ucs [m/s]: the platen's velocity until the first flaw fails (the elastic stage,
+    #: whose answer does not depend on the rate); it then slows to platen_velocity
+    #: over 2,000 steps. None = platen_velocity throughout
+    approach_velocity: Pos | None = None
     #: ucs / brazilian: friction of the platen contacts [deg]; 0 = smooth platens (ends free
     #: to expand, as a velocity applied to the end gridpoints in UDEC)
     platen_friction_angle: Annotated[float, Field(ge=0.0, lt=90.0)] = 0.0

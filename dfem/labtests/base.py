@@ -376,6 +376,42 @@ def _progress(progress, total, desc):
     return tqdm(total=total, desc=desc[:40], unit="step", leave=False, file=sys.stderr)
 
 
+#: steps over which the platen slows from the approach velocity to the loading velocity
+#: once the first flaw has failed: a step change of a rigid platen's velocity sends a stress
+#: wave of rho c_p dv into the specimen (46 kPa for 0.015 m/s in Table 1's rock); spread
+#: over 2,000 steps (about 10 transit times of the 2:1 UCS specimen at the scaled masses)
+#: the damped specimen follows without a transient (measured in docs/labtests.md)
+APPROACH_RAMP_STEPS = 2000
+
+
+def approach_control(solver, contacts, body: int, dof: int, v_approach: float,
+                     v_load: float, stage: dict) -> Callable:
+    """The ``control`` of a platen test with an approach stage: ``body`` moves along
+    ``dof`` at ``v_approach`` (signed, as the builder was given it) until the first flaw
+    fails, then slows linearly to ``v_load`` over :data:`APPROACH_RAMP_STEPS` steps and
+    stays there. The stage is kept in ``stage`` (saved in checkpoints): ``approach_end_step``
+    is the step of the first failure, ``approach_end_time`` its time."""
+    stage.setdefault("approach_end_step", None)
+
+    def control(st):
+        start = stage["approach_end_step"]
+        if start is None:
+            c = contacts.crack_counts()
+            if c["tension"] + c["shear"] == 0:
+                return
+            stage["approach_end_step"] = start = int(st.step)
+            stage["approach_end_time"] = float(st.time)
+        s = min(1.0, (st.step - start) / APPROACH_RAMP_STEPS)
+        v = v_approach + (v_load - v_approach) * s
+        m = solver.model
+        if m.body_vpres[body, dof] != v:
+            vp = np.array(m.body_vpres)
+            vp[body, dof] = v
+            solver.model = m.with_controls(body_vpres=vp)
+
+    return control
+
+
 def history_columns(specific: list[str]) -> list[str]:
     return ["step", "time", *specific, "cracks_tension", "cracks_shear", "kinetic_energy"]
 

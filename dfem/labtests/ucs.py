@@ -22,6 +22,7 @@ import numpy as np
 from dfem.errors import DfemInputError
 from dfem.labtests.base import (
     LabTest,
+    approach_control,
     build_common,
     common_row,
     history_columns,
@@ -44,6 +45,10 @@ def build(scene: Scene) -> LabTest:
         raise DfemInputError("specimen.shape", sp.shape, 'the UCS test needs a "rectangle"')
     W, H = sp.width, sp.height
     v = scene.test.platen_velocity
+    # the elastic stage before the first flaw fails may run faster (docs/labtests.md,
+    # "Approach stage"); the peak comes after it, at v. An approach at or below v is no
+    # approach: v throughout (dfem.guards warns)
+    va = max(scene.test.approach_velocity or v, v)
     pt = 0.1 * H
 
     def add_platens(b, meshed):
@@ -52,7 +57,7 @@ def build(scene: Scene) -> LabTest:
         bottom = b.add_rigid(rect(x0, -pt, x1, 0.0), density=rho)
         top = b.add_rigid(rect(x0, H, x1, H + pt), density=rho)
         b.fix_body(bottom)
-        b.set_body_velocity(top, x=0.0, y=-v, r=0.0)
+        b.set_body_velocity(top, x=0.0, y=-va, r=0.0)
         return {"bottom": bottom, "top": top}
 
     meshed, model, solver, contacts, state, bodies, t_setup = build_common(
@@ -99,8 +104,15 @@ def build(scene: Scene) -> LabTest:
             "poisson_ratio": nu,
             "axial_strain_at_peak": float(e[ip]),
             "peak_reached": bool(ip < len(s) - 1),
+            # where the approach stage ended (the first flaw failed; None without one)
+            "approach_end_strain": _strain_at_step(rows, stage.get("approach_end_step")),
         }
 
+    stage: dict = {}
+    control = None
+    if va != v:
+        control = approach_control(solver, contacts, top, 1, -va, -v, stage)
+    # at v all the way: a bound (an approach stage ends sooner)
     max_steps = int(np.ceil(MAX_AXIAL_STRAIN * H / v / solver.dt))
     return LabTest(
         scene=scene,
@@ -116,5 +128,18 @@ def build(scene: Scene) -> LabTest:
         max_steps=max_steps,
         loading_velocity=v,
         setup_time_s=t_setup,
-        info={"platen_friction_angle": scene.test.platen_friction_angle},
+        info={"platen_friction_angle": scene.test.platen_friction_angle,
+              "approach_velocity": va},
+        control=control,
+        stage=stage,
     )
+
+
+def _strain_at_step(rows, step):
+    """The axial strain of the first history row at or after ``step`` (None if no step)."""
+    if step is None:
+        return None
+    for r in rows:
+        if r["step"] >= step:
+            return float(r["axial_strain"])
+    return float(rows[-1]["axial_strain"])
