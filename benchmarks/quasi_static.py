@@ -51,12 +51,17 @@ def main(argv=None) -> int:
             for div in (1, 2, 4) if a.quarter else (1, 2):
                 tasks.append(task(scene, {f"test.{vkey}": v / div, **extra}, None))
                 meta.append((label, key, v / div))
+                if seed == scene.tessellation.seed:  # the example's own: also its plain row
+                    meta[-1] = (label, key, v / div, name)
     res = run_tasks(tasks, workers=a.workers, progress=False)
     out: dict = {}
-    for (name, key, v), r in zip(meta, res, strict=True):
+    plain: dict = {}
+    for (name, key, v, *same), r in zip(meta, res, strict=True):
         out.setdefault(name, []).append(
             {"velocity": v, "peak": r[key], "wall_time_s": r["wall_time_s"],
              "cycles": r["cycles"], "peak_reached": r.get("peak_reached")})
+        if same:
+            plain.setdefault(same[0], []).append(out[name][-1])
     print("| template | velocity [m/s] | peak [MPa] | change vs half velocity | loop time [s] |")
     print("|---|---|---|---|---|")
     for name, rows in out.items():
@@ -65,11 +70,12 @@ def main(argv=None) -> int:
             if i + 1 < len(rows):
                 ch = f"{100 * (row['peak'] / rows[i + 1]['peak'] - 1):+.2f} %"
                 row["change_vs_half"] = row["peak"] / rows[i + 1]["peak"] - 1
-            print(f"| {name} | {row['velocity']:g} | {row['peak'] * 1e-6:.3f} | {ch} |"
+            shown = name.replace("|", ", ")  # the JSON key's "|" would split the cell
+            print(f"| {shown} | {row['velocity']:g} | {row['peak'] * 1e-6:.3f} | {ch} |"
                   f" {row['wall_time_s']:.1f} |")
     dest = ROOT / "benchmarks" / "results" / "quasi_static.json"
     prev = json.loads(dest.read_text()) if dest.exists() else {}
-    for name, rows in out.items():  # a template's rows are replaced (its scene may change)
+    for name, rows in {**out, **plain}.items():  # a template's rows are replaced
         prev[name] = sorted(rows, key=lambda r: -r["velocity"])
     dest.write_text(json.dumps(prev, indent=2) + "\n")
     return 0

@@ -37,7 +37,9 @@ FIGURE = ROOT / "docs" / "figures" / "speed_error.png"
 #: (docs/performance.md says what was and was not run)
 REF_ZONE = 1.6e-3
 REF = {"ds": {"mesh.zone_size": REF_ZONE, "test.shear_velocity": 0.01},
-       "ucs": {"mesh.zone_size": REF_ZONE, "test.platen_velocity": 0.005}}
+       # constant 0.005 m/s throughout: no approach stage in the reference
+       "ucs": {"mesh.zone_size": REF_ZONE, "test.platen_velocity": 0.005,
+               "test.approach_velocity": 0.005}}
 
 DS_CASES = {f"ds_k{k:g}_{sn / 1e6:g}MPa": (k, sn)
             for k in (0.0, 0.5) for sn in (0.3e6, 1.2e6, 2.4e6)}

@@ -104,8 +104,8 @@ def scene_warnings(scene, meshed) -> list[str]:
     else:
         v, key = 0.0, ""
     va = t.approach_velocity
-    if t.kind == "ucs" and va is not None and va <= v:
-        out.append(f"test.approach_velocity = {va:g} m/s is not above test.platen_velocity = "
+    if t.kind == "ucs" and va is not None and va < v:
+        out.append(f"test.approach_velocity = {va:g} m/s is below test.platen_velocity = "
                    f"{v:g} m/s: no approach stage, the platen moves at {v:g} m/s throughout")
     if v > QUASI_STATIC_FRACTION * cp:
         out.append(f"{key} = {v:g} m/s is {v / cp:.2g} of the P-wave speed ({cp:.4g} m/s), "

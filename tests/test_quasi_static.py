@@ -7,11 +7,13 @@ same check on the full-size example scenes is measured in docs/labtests.md ("Qua
 loading") by `python benchmarks/quasi_static.py`.
 
 The UCS runs at full size (`test_ucs_at_full_size...` below): its coarse versions are no
-proxy. Halving 0.01 m/s changed the UCS of the full-size example by 1.65 % (benchmarks,
-with the bond fix of docs/theory.md 10.4; 0.94 % before it; on Voronoi seed 2 by 8.2 %,
-docs/labtests.md), but by 4.5 % with 10 mm blocks and by 15 % with the 7 mm blocks in 4 mm zones, where the two
-velocities broke the specimen along different paths (a brittle specimen's peak is
-path-dependent). The full-size pair is the suite's longest test (a few minutes).
+proxy. Halving the example's 0.005 m/s (after its 0.02 m/s approach stage) changed the
+UCS by 0.11-1.60 % on Voronoi seeds 1-4 (0.72 % on seed 1, the example's;
+`benchmarks/quasi_static.py --only ucs --seeds 4`, docs/labtests.md); halving the former
+0.01 m/s changed it by up to 8.9 % (seed 2). With 10 mm blocks halving changed it by
+4.5 % and with the 7 mm blocks in 4 mm zones by 15 %, where the two velocities broke the
+specimen along different paths (a brittle specimen's peak is path-dependent). The
+full-size pair, two runs side by side, is the suite's longest test (about 2 minutes).
 """
 
 from pathlib import Path
@@ -59,14 +61,13 @@ def test_halving_the_default_velocity_changes_the_peak_by_under_2_percent(name):
 
 def test_ucs_at_full_size_halving_the_default_velocity_changes_the_ucs_by_under_2_percent():
     """The example UCS scene as users run it (7 mm blocks, 2.5 mm zones), at its default
-    platen velocity and at half of it."""
+    platen velocity and at half of it, side by side on two processes."""
+    from dfem.labtests.sweep import run_tasks, task
+
     scene = load_scene(EX / "ucs.toml", QUIET)
     v = scene.test.platen_velocity
-    fast = run_scene(scene, None, progress=False, pictures=False)
-    slow = run_scene(
-        load_scene(EX / "ucs.toml", QUIET + [f"test.platen_velocity={v / 2}"]),
-        None, progress=False, pictures=False,
-    )
+    pair = [task(scene, {}, None), task(scene, {"test.platen_velocity": v / 2}, None)]
+    fast, slow = run_tasks(pair, workers=2, progress=False)
     assert fast["loading_velocity"] == v and slow["loading_velocity"] == v / 2
     # both runs must have passed their peak, or "UCS" is only the stress at the stop
     assert fast["peak_reached"] and slow["peak_reached"]

@@ -72,14 +72,17 @@ def test_sigkill_then_resume_gives_the_uninterrupted_run(tmp_path):
     assert len(list(ck.glob("ckpt_*.npz"))) <= 2  # the last two kept
 
 
-def test_ucs_resume_api_and_checkpoint_is_plain_data(tmp_path):
-    """In process: a UCS run resumed from its second-to-last checkpoint repeats the rows."""
+@pytest.mark.parametrize("approach", [None, 0.4])
+def test_ucs_resume_api_and_checkpoint_is_plain_data(tmp_path, approach):
+    """In process: a UCS run resumed from its second-to-last checkpoint repeats the rows;
+    with an approach stage (0.4 m/s, then 0.2) too, whose state is in the checkpoint."""
     from dfem.io.checkpoint import list_checkpoints, load_checkpoint
     from dfem.run import build_test, run_test
     from dfem.scene import load_scene
 
     sets = ["tessellation.edge_length=0.012", "mesh.zone_size=0.006", "solver.threads=1",
-            "output.history_every=200", "output.vtu_every=0", "test.platen_velocity=0.2"]
+            "output.history_every=200", "output.vtu_every=0", "test.platen_velocity=0.2",
+            f"test.approach_velocity={approach or 0.2}"]
     scene = load_scene(EX / "ucs.toml", sets)
     a = tmp_path / "a"
     ra = run_test(build_test(scene), a, pictures=False, checkpoint_every=1000)
@@ -97,8 +100,11 @@ def test_ucs_resume_api_and_checkpoint_is_plain_data(tmp_path):
     assert head["format"] == "dfem-checkpoint" and head["step"] > 0
     header, _ = load_checkpoint(cks[0])
     rb = run_test(build_test(scene), b, pictures=False, resume=True)
-    for k in ("ucs", "young_modulus", "cycles", "energy_balance_error"):
+    for k in ("ucs", "young_modulus", "cycles", "energy_balance_error", "approach_end_strain"):
         assert ra[k] == rb[k] or (np.isnan(ra[k]) and np.isnan(rb[k])), k
+    if approach:  # the checkpoint resumed is past the approach's end, or the test is weaker
+        assert ra["approach_end_strain"] is not None
+        assert head["stage"]["approach_end_step"] is not None
     assert (a / "history.csv").read_bytes() == (b / "history.csv").read_bytes()
 
 

@@ -53,6 +53,9 @@ def single_plane_ucs(beta: float, velocity: float) -> dict:
             "materials.joint.shear_stiffness=20e9",
             "mesh.zone_size=0.01",
             f"test.platen_velocity={velocity}",
+            # no approach stage (the example has one): this specimen's peak is its first
+            # failure, so an approach would load the peak at the approach velocity
+            f"test.approach_velocity={velocity}",
             "output.vtu_every=0",
             "output.history_every=20",
         ],

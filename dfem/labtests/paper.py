@@ -400,6 +400,7 @@ def settings() -> dict:
         "direct_shear_max_shear_displacement": ds.test.max_shear_displacement,
         "ucs_zone_size": ucs.mesh.zone_size,
         "ucs_platen_velocity": ucs.test.platen_velocity,
+        "ucs_approach_velocity": ucs.test.approach_velocity,
         "lloyd_iterations": ds.tessellation.iterations,
         "mass_scaling": ds.solver.mass_scaling,
     }
@@ -410,6 +411,12 @@ def _velocity_text(s: dict) -> str:
     if ref is None:
         return f"{v:g} m/s"
     return f"{v:g} m/s x sqrt(normal stress / {ref / 1e6:g} MPa)"
+
+
+def _approach_text(va, v) -> str:
+    if va is None or va <= v:
+        return ""
+    return f" after a {va:g} m/s approach to the first flaw failure"
 
 
 def _loading_text(loading: str) -> str:
@@ -438,7 +445,9 @@ def report(results: dict) -> str:
            "; numerical settings of the example scenes: direct shear"
            f" {s['direct_shear_zone_size'] * 1e3:g} mm zones at {_velocity_text(s)} to"
            f" {s['direct_shear_max_shear_displacement'] * 1e3:g} mm, UCS"
-           f" {s['ucs_zone_size'] * 1e3:g} mm zones at {s['ucs_platen_velocity']:g} m/s,"
+           f" {s['ucs_zone_size'] * 1e3:g} mm zones at {s['ucs_platen_velocity']:g} m/s"
+           + _approach_text(s.get("ucs_approach_velocity"), s["ucs_platen_velocity"])
+           + ","
            f" {s['lloyd_iterations']} Lloyd steps, mass scaling"
            f" {'on' if s['mass_scaling'] else 'off'}.")
     )
