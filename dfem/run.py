@@ -196,5 +196,11 @@ def summary_text(res: dict) -> str:
         f"  cracks: {c.get('tension', 0)} tension, {c.get('shear', 0)} shear;"
         f" energy balance error {res.get('energy_balance_error', float('nan')):.2e}"
     )
-    lines.append(f"  loading velocity {res.get('loading_velocity', float('nan')):g} m/s")
+    v = res.get("loading_velocity", float("nan"))
+    va, end = res.get("approach_velocity"), res.get("approach_end_strain")
+    if va is not None and end is not None and va > v:  # the UCS approach stage
+        lines.append(f"  loading velocity {v:g} m/s after a {va:g} m/s approach to"
+                     f" {100 * end:.3g} % axial strain (the first flaw failure)")
+    else:
+        lines.append(f"  loading velocity {v:g} m/s")
     return "\n".join(lines)

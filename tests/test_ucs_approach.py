@@ -100,3 +100,12 @@ def test_an_approach_below_the_platen_velocity_is_no_approach():
     assert lab.control is None and lab.info["approach_velocity"] == V
     assert any(issubclass(x.category, DfemWarning) and "no approach stage" in str(x.message)
                for x in w)
+
+
+def test_the_run_summary_names_the_approach(runs):
+    from dfem.run import summary_text
+
+    (res0, _, _), (res1, _, _) = runs
+    assert summary_text(res0).splitlines()[-1] == f"  loading velocity {V:g} m/s"
+    last = summary_text(res1).splitlines()[-1]
+    assert f"{V:g} m/s after a {VA:g} m/s approach" in last
