@@ -104,6 +104,9 @@ def scene_warnings(scene, meshed) -> list[str]:
     else:
         v, key = 0.0, ""
     va = t.approach_velocity
+    if va is not None and t.kind not in ("ucs", "none"):
+        out.append(f"test.approach_velocity = {va:g} m/s is ignored: the approach stage is "
+                   f"the UCS test's only (test.kind = {t.kind!r})")
     if t.kind == "ucs" and va is not None and va < v:
         out.append(f"test.approach_velocity = {va:g} m/s is below test.platen_velocity = "
                    f"{v:g} m/s: no approach stage, the platen moves at {v:g} m/s throughout")

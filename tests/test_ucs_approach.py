@@ -109,3 +109,14 @@ def test_the_run_summary_names_the_approach(runs):
     assert summary_text(res0).splitlines()[-1] == f"  loading velocity {V:g} m/s"
     last = summary_text(res1).splitlines()[-1]
     assert f"{V:g} m/s after a {VA:g} m/s approach" in last
+
+
+def test_an_approach_velocity_on_another_test_is_ignored_with_a_warning():
+    from dfem.build import mesh_scene
+    from dfem.guards import scene_warnings
+
+    scene = load_scene(ROOT / "examples" / "brazilian.toml",
+                       ["tessellation.edge_length=0.009", "mesh.zone_size=0.0045",
+                        "test.approach_velocity=0.1"])
+    msgs = scene_warnings(scene, mesh_scene(scene))
+    assert any("test.approach_velocity" in m and "ignored" in m for m in msgs)
