@@ -48,20 +48,20 @@ def main(argv=None) -> int:
         for seed in range(1, a.seeds + 1) if a.seeds else [None]:
             label = name if seed is None else f"{name}|seed={seed}"
             extra = {} if seed is None else {"tessellation.seed": seed}
+            # the example's own seed also gives the template's plain row
+            plain_name = name if seed == scene.tessellation.seed else None
             for div in (1, 2, 4) if a.quarter else (1, 2):
                 tasks.append(task(scene, {f"test.{vkey}": v / div, **extra}, None))
-                meta.append((label, key, v / div))
-                if seed == scene.tessellation.seed:  # the example's own: also its plain row
-                    meta[-1] = (label, key, v / div, name)
+                meta.append((label, key, v / div, plain_name))
     res = run_tasks(tasks, workers=a.workers, progress=False)
     out: dict = {}
     plain: dict = {}
-    for (name, key, v, *same), r in zip(meta, res, strict=True):
+    for (name, key, v, plain_name), r in zip(meta, res, strict=True):
         out.setdefault(name, []).append(
             {"velocity": v, "peak": r[key], "wall_time_s": r["wall_time_s"],
              "cycles": r["cycles"], "peak_reached": r.get("peak_reached")})
-        if same:
-            plain.setdefault(same[0], []).append(out[name][-1])
+        if plain_name is not None:
+            plain.setdefault(plain_name, []).append(out[name][-1])
     print("| template | velocity [m/s] | peak [MPa] | change vs half velocity | loop time [s] |")
     print("|---|---|---|---|---|")
     for name, rows in out.items():

@@ -378,9 +378,10 @@ def _progress(progress, total, desc):
 
 #: steps over which the platen slows from the approach velocity to the loading velocity
 #: once the first flaw has failed: a step change of a rigid platen's velocity sends a stress
-#: wave of rho c_p dv into the specimen (46 kPa for 0.015 m/s in Table 1's rock); spread
-#: over 2,000 steps (about 10 transit times of the 2:1 UCS specimen at the scaled masses)
-#: the damped specimen follows without a transient (measured in docs/labtests.md)
+#: wave of rho c_p dv into the specimen (37 kPa for 0.015 m/s in Table 1's rock, c_p =
+#: 2,041 m/s). 2,000 steps of the UCS example (0.56 us) are 1.1 ms, about 20 P-wave
+#: transits of its 100 mm height (49 us), so the ramp is slow against the specimen's
+#: response. The length was chosen by this estimate; it was not compared with a step change
 APPROACH_RAMP_STEPS = 2000
 
 
@@ -390,7 +391,7 @@ def approach_control(solver, contacts, body: int, dof: int, v_approach: float,
     ``dof`` at ``v_approach`` (signed, as the builder was given it) until the first flaw
     fails, then slows linearly to ``v_load`` over :data:`APPROACH_RAMP_STEPS` steps and
     stays there. The stage is kept in ``stage`` (saved in checkpoints): ``approach_end_step``
-    is the step of the first failure, ``approach_end_time`` its time."""
+    is the step of the first failure (None before it)."""
     stage.setdefault("approach_end_step", None)
 
     def control(st):
@@ -400,7 +401,6 @@ def approach_control(solver, contacts, body: int, dof: int, v_approach: float,
             if c["tension"] + c["shear"] == 0:
                 return
             stage["approach_end_step"] = start = int(st.step)
-            stage["approach_end_time"] = float(st.time)
         s = min(1.0, (st.step - start) / APPROACH_RAMP_STEPS)
         v = v_approach + (v_load - v_approach) * s
         m = solver.model
