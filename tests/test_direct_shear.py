@@ -42,12 +42,25 @@ def test_persistent_joint_peak_is_friction(loading):
         "output.history_every=200",
         f'test.normal_loading="{loading}"',
     ])
-    res = run_scene(scene, None, progress=False, pictures=False)
+    from dfem.run import build_test, run_test
+
+    lab = build_test(scene)
+    res = run_test(lab, None, progress=False, pictures=False)
     assert res["normal_loading"] == loading
     friction = sn * math.tan(math.radians(30.0))
     # 3 %: the issue's tolerance for the persistent-joint peak
     assert res["peak_shear_stress"] == pytest.approx(friction, rel=0.03)
     assert res["residual_shear_stress"] == pytest.approx(friction, rel=0.03)
+    # the platen's share of the shear load: a history column only where there is a platen,
+    # and never more than its Coulomb limit (the platen touches the specimen with the flaw
+    # material's 30 degrees; 1 % for the normal stress's servo ripple, measured within 0.3 %)
+    if loading == "traction":
+        assert "platen_shear_stress" not in lab.rows[-1]
+    else:
+        share = [r["platen_shear_stress"] / (r["normal_stress"] * math.tan(math.radians(30.0)))
+                 for r in lab.rows[1:]]
+        assert max(share) < 1.01
+        assert lab.rows[-1]["platen_shear_stress"] > 0.0
 
 
 def test_persistent_joint_does_not_snag_at_block_junctions():

@@ -72,6 +72,7 @@ def test_direct_shear_run_folder(tmp_path):
         "shear_stress",
         "normal_stress",
         "normal_displacement",
+        "platen_shear_stress",
         "cracks_tension",
         "cracks_shear",
         "kinetic_energy",

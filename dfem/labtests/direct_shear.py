@@ -25,7 +25,8 @@ persistent 30 degree joint); the base and the platen grip the specimen with the 
 material's residual friction.
 
 Measured: shear displacement = displacement of the upper box; shear stress = horizontal
-force on the moving parts (upper walls + platen) / W; normal stress = vertical force on the
+force on the moving parts (upper walls + platen) / W, and the platen's part of it alone
+(``platen_shear_stress``); normal stress = vertical force on the
 platen / W; normal displacement = platen rise (dilation positive). The run stops at
 ``test.max_shear_displacement``.
 """
@@ -169,6 +170,10 @@ def build(scene: Scene) -> LabTest:
                 "normal_displacement": dil,
             }
         )
+        if p is not None:
+            # the part of shear_stress that enters through the platen's friction (the rest
+            # through the upper box walls): where the shear load goes into the specimen
+            row["platen_shear_stress"] = -float(st.body_f[p, 0]) / W
         if kcns is not None:
             row["normal_stress_target"] = cns_target(st)
         return row
@@ -259,6 +264,7 @@ def build(scene: Scene) -> LabTest:
         result=result,
         columns=history_columns(
             ["shear_displacement", "shear_stress", "normal_stress", "normal_displacement"]
+            + ([] if traction else ["platen_shear_stress"])
             + ([] if kcns is None else ["normal_stress_target"])
         ),
         max_steps=max_steps,
