@@ -99,10 +99,11 @@ def _parser() -> argparse.ArgumentParser:
     pp.add_argument("--workers", type=int, default=None)
     pp.add_argument(
         "--normal-loading",
-        choices=("platen", "traction"),
+        choices=("platen", "tilting_platen", "traction"),
         default="platen",
         help="how the direct shear studies apply the normal stress: the template's servo"
-        " platen (default), or a traction on the specimen's top (a stress boundary)",
+        " platen (default), the same platen free to rotate, or a traction on the"
+        " specimen's top (a stress boundary)",
     )
     pp.add_argument("--seeds", type=int, default=1,
                     help="Voronoi seeds per direct shear point (mean and spread reported)")

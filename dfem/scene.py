@@ -155,9 +155,11 @@ class TestSpec(_Strict):
     shear_velocity_reference_stress: Pos | None = None
     max_shear_displacement: Pos = 2.0e-3  #: [m]
     shear_plane_y: Real | None = None  #: [m]; default mid-height
-    #: direct shear: "platen" = a rigid top platen servo-held at normal_stress; "traction" =
+    #: direct shear: "platen" = a rigid top platen servo-held at normal_stress, kept from
+    #: rotating; "tilting_platen" = the same platen free to rotate (a seated platen: the
+    #: normal force's line of action stays at the platen's centre); "traction" =
     #: normal_stress as a dead load on the specimen's top, free to deform and tilt
-    normal_loading: Literal["platen", "traction"] = "platen"
+    normal_loading: Literal["platen", "tilting_platen", "traction"] = "platen"
     platen_velocity: Pos = 0.02  #: ucs / brazilian [m/s]
     #: ucs [m/s]: the platen's velocity until the first flaw fails (the elastic stage,
     #: whose answer does not depend on the rate); it then slows to platen_velocity

@@ -25,10 +25,11 @@ def _persistent_joint_scene(sn: float, sets: list[str]):
     ])
 
 
-@pytest.mark.parametrize("loading", ["platen", "traction"])
+@pytest.mark.parametrize("loading", ["platen", "tilting_platen", "traction"])
 def test_persistent_joint_peak_is_friction(loading):
     """k = 1, c = T = 0, 30 degrees: peak and residual shear stress = sigma_n tan 30, with
-    the normal stress held by the servo platen and as a dead traction on the top.
+    the normal stress held by the servo platen (kept from rotating or free to tilt) and as
+    a dead traction on the top.
 
     Coarse blocks (12 mm) and 0.8 mm of shear keep it to seconds. Without damping relative
     to the imposed motion of the upper half, this peak measured 1.065 sigma_n tan 30 (local
@@ -151,3 +152,32 @@ def test_stress_scaled_shear_velocity():
     # half the velocity, twice the steps to the same displacement; 2 %: the stop rule acts
     # on whole history rows of 100 steps (about 1 % of the ~10^4 steps)
     assert shear_steps[1.0e6] == pytest.approx(2 * shear_steps[None], rel=0.02)
+
+
+def test_tilting_platen_carries_no_moment():
+    """The jointed example (k = 0.5) on coarse blocks: the platen kept from rotating takes
+    up the overturning moment of the shear load, the tilting one turns instead and carries
+    none. The moment is the platen's reaction torque per unit width at the end of 0.5 mm of
+    shear, in N m/m."""
+    from dfem.run import build_test, run_test
+
+    moments, rotation = {}, {}
+    for loading in ("platen", "tilting_platen"):
+        scene = load_scene(ROOT / "examples" / "direct_shear.toml", [
+            "tessellation.edge_length=0.012", "mesh.zone_size=0.006", "output.vtu_every=0",
+            "output.history_every=200", "test.max_shear_displacement=5e-4",
+            "solver.threads=1", f'test.normal_loading="{loading}"'])
+        lab = build_test(scene)
+        run_test(lab, None, progress=False, pictures=False)
+        # base, four walls, platen: the platen is the last rigid body the box adds
+        assert lab.model.body_count == 6
+        p = 5
+        moments[loading] = abs(float(lab.state.body_f[p, 2]))
+        rotation[loading] = lab.rows[-1].get("platen_rotation")
+    assert rotation["platen"] is None  # no rotation column for the fixed platen
+    assert rotation["tilting_platen"] != 0.0
+    # the fixed platen's reaction moment is a load-path quantity (measured 2,306 N m/m
+    # here); the tilting one's is only what its angular inertia and damping leave
+    # (measured 4.2 N m/m, 0.18 %), so 1 % separates the two with margin
+    assert moments["platen"] > 500.0
+    assert moments["tilting_platen"] < 0.01 * moments["platen"]

@@ -13,6 +13,12 @@ The box is made of rigid blocks around the specimen (width W, height H, shear pl
   ``test.normal_stress`` on the specimen (or, with ``test.normal_stiffness`` k_n given,
   constant normal stiffness: sigma_n = sigma_n0 + k_n * dilation).
 
+With ``test.normal_loading = "tilting_platen"`` the platen is free to rotate (a seated
+platen, as on a spherical seat): it then carries no moment, so the resultant normal force
+stays at its centre, and the history gets ``platen_rotation`` [rad, counter-clockwise
+positive]. With the default ``"platen"`` it is kept from rotating and takes up the
+overturning moment of the shear load.
+
 With ``test.normal_loading = "traction"`` there is no platen: ``test.normal_stress`` is a
 dead load on the specimen's top edge, which may deform and tilt (a stress boundary); the
 shear load then enters through the upper walls only, the normal displacement is the mean
@@ -90,6 +96,7 @@ def build(scene: Scene) -> LabTest:
         )
     v = shear_velocity(t)
     traction = t.normal_loading == "traction"
+    tilting = t.normal_loading == "tilting_platen"
     if traction and t.normal_stiffness is not None:
         raise DfemInputError(
             "test.normal_loading", t.normal_loading,
@@ -133,7 +140,8 @@ def build(scene: Scene) -> LabTest:
         for k in ("upper_left", "upper_right"):
             b.set_body_velocity(ids[k], x=0.0, y=0.0, r=0.0)
         if not traction:
-            b.set_body_velocity(ids["platen"], x=0.0, r=0.0)
+            # rotation prescribed (zero) for "platen", free for "tilting_platen"
+            b.set_body_velocity(ids["platen"], x=0.0, r=None if tilting else 0.0)
             b.servo_body(ids["platen"], "y", t.normal_stress, W, push=-1)
         return ids
 
@@ -155,7 +163,8 @@ def build(scene: Scene) -> LabTest:
     def normal_stress(st) -> float:
         return float(t.normal_stress) if traction else float(st.body_f[p, 1]) / W
 
-    ref = {"y_p0": top_y(state)}  # reset after consolidation (LabTest.stage)
+    # reset after consolidation (LabTest.stage)
+    ref = {"y_p0": top_y(state), "r_p0": 0.0 if traction else float(state.body_q[p, 2])}
 
     kcns = t.normal_stiffness
 
@@ -174,6 +183,8 @@ def build(scene: Scene) -> LabTest:
             # the part of shear_stress that enters through the platen's friction (the rest
             # through the upper box walls): where the shear load goes into the specimen
             row["platen_shear_stress"] = -float(st.body_f[p, 0]) / W
+        if tilting:
+            row["platen_rotation"] = float(st.body_q[p, 2] - ref["r_p0"])
         if kcns is not None:
             row["normal_stress_target"] = cns_target(st)
         return row
@@ -206,6 +217,8 @@ def build(scene: Scene) -> LabTest:
             if done:
                 break
         ref["y_p0"] = top_y(st)
+        if not traction:
+            ref["r_p0"] = float(st.body_q[p, 2])
         ref["shearing"] = True
         m = solver.model
         vp = np.array(m.body_vpres)
@@ -265,6 +278,7 @@ def build(scene: Scene) -> LabTest:
         columns=history_columns(
             ["shear_displacement", "shear_stress", "normal_stress", "normal_displacement"]
             + ([] if traction else ["platen_shear_stress"])
+            + (["platen_rotation"] if tilting else [])
             + ([] if kcns is None else ["normal_stress_target"])
         ),
         max_steps=max_steps,

@@ -114,11 +114,12 @@ def run_paper(
     reuse: bool = False,
 ) -> dict:
     """Run the studies into ``outdir``; ``normal_loading`` is the direct shear studies'
-    ``test.normal_loading``: "platen" (the default, the template's servo platen) or
-    "traction" (a stress boundary on the specimen's top, as UDEC's BOUNDARY STRESS applies
-    one; the paper does not say how its Fig. 12 model applies the normal stress). The two
-    are compared in docs/labtests.md, "The paper's studies, measured". Any other value is
-    the scene's input error on ``test.normal_loading``.
+    ``test.normal_loading``: "platen" (the default, the template's servo platen),
+    "tilting_platen" (the same platen free to rotate) or "traction" (a stress boundary
+    on the specimen's top, as UDEC's BOUNDARY STRESS applies one; the paper does not say
+    how its Fig. 12 model applies the normal stress). They are compared in
+    docs/labtests.md, "The paper's studies, measured". Any other value is the scene's
+    input error on ``test.normal_loading``.
 
     ``seeds``: every direct shear point runs on that many Voronoi tessellations (the
     example's seed and the next ones); tables, figures and checks use the mean over them
@@ -419,10 +420,17 @@ def _approach_text(va, v) -> str:
     return f" after a {va:g} m/s approach to the first flaw failure"
 
 
+def _loading_flag(loading: str) -> str:
+    return "" if loading == "platen" else f" --normal-loading {loading}"
+
+
 def _loading_text(loading: str) -> str:
     if loading == "traction":
         return ("the direct shear normal stress as a traction on the specimen's top (a"
                 " stress boundary, `--normal-loading traction`)")
+    if loading == "tilting_platen":
+        return ("the direct shear normal stress held by the template's servo platen, free"
+                " to rotate (`--normal-loading tilting_platen`)")
     return "the direct shear normal stress held by the template's servo platen"
 
 
@@ -433,7 +441,7 @@ def report(results: dict) -> str:
     lines = ["# dfem reproduction of the seed paper's studies", ""]
     lines.append(
         f"Made by `dfem paper{' --quick' if results['quick'] else ''}"
-        f"{' --normal-loading traction' if s.get('normal_loading') == 'traction' else ''}"
+        + _loading_flag(s.get("normal_loading", "platen")) +
         f"{f' --seeds {n_seeds}' if n_seeds > 1 else ''}` in"
         f" {results['wall_time_s']:.0f} s. Table 1 properties (E = 4.5 GPa, flaw friction 37°,"
         " tensile strength 1.1 MPa, kn = 40 GPa/m, ks = 20 GPa/m, aperture 0.1 mm, 7 mm"
