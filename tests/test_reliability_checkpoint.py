@@ -38,12 +38,16 @@ def _result(folder):
     return r
 
 
-def test_sigkill_then_resume_gives_the_uninterrupted_run(tmp_path):
+# the tilting platen keeps its rotation at the end of consolidation in the stage, which the
+# checkpoint must carry for the platen_rotation column to continue
+@pytest.mark.parametrize("loading", ["platen", "tilting_platen"])
+def test_sigkill_then_resume_gives_the_uninterrupted_run(tmp_path, loading):
     full, cut = tmp_path / "full", tmp_path / "cut"
-    r = subprocess.run(cmd("run", EX / "direct_shear.toml", "-o", full, "--quiet", *FAST),
+    fast = [*FAST, "--set", f'test.normal_loading="{loading}"']
+    r = subprocess.run(cmd("run", EX / "direct_shear.toml", "-o", full, "--quiet", *fast),
                        capture_output=True, text=True, cwd=ROOT)
     assert r.returncode == 0, r.stderr
-    p = subprocess.Popen(cmd("run", EX / "direct_shear.toml", "-o", cut, "--quiet", *FAST,
+    p = subprocess.Popen(cmd("run", EX / "direct_shear.toml", "-o", cut, "--quiet", *fast,
                              "--checkpoint-every", "2000"),
                          cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     ck = cut / "checkpoints"
@@ -58,7 +62,7 @@ def test_sigkill_then_resume_gives_the_uninterrupted_run(tmp_path):
     assert p.returncode == -signal.SIGKILL, p.stderr.read()
     assert not (cut / "result.json").exists()
     assert not any(f.name.endswith(".tmp") and f.suffix == ".npz" for f in ck.iterdir())
-    r = subprocess.run(cmd("run", EX / "direct_shear.toml", "-o", cut, "--quiet", *FAST,
+    r = subprocess.run(cmd("run", EX / "direct_shear.toml", "-o", cut, "--quiet", *fast,
                            "--resume", "--checkpoint-every", "2000"),
                        capture_output=True, text=True, cwd=ROOT)
     assert r.returncode == 0, r.stderr
