@@ -271,11 +271,17 @@ def test_parameter_warnings(tmp_path):
     sc = load_scene(DS, [*base, "tessellation.iterations=100"])
     w = scene_warnings(sc, mesh_scene(sc))  # Lloyd-converged honeycomb
     assert any("tessellation.iterations = 100" in m for m in w), w
-    # local damping 0.8 with mass scaling (the example's): 0.9 is past the measured limit,
-    # the example's 0.8 (checked above: no warning) is not
-    sc = load_scene(DS, [*base, "solver.time_step_safety=0.9"])
-    w = scene_warnings(sc, mesh_scene(sc))
-    assert any("solver.time_step_safety = 0.9" in m and "local damping" in m for m in w), w
+    # local damping with mass scaling: the limit is 1.15 / sqrt(1 + alpha), 0.857 for 0.8
+    # and 0.909 for the example's 0.6, so 0.9 warns with 0.8 and not with 0.6, 0.95 with
+    # both; the example's 0.8 (checked above: no warning) is below either
+    def damping_warned(safety, alpha):
+        sc = load_scene(DS, [*base, f"solver.time_step_safety={safety}",
+                             f"solver.damping_coefficient={alpha}"])
+        return any(f"solver.time_step_safety = {safety:g}" in m and "local damping" in m
+                   for m in scene_warnings(sc, mesh_scene(sc)))
+
+    assert damping_warned(0.9, 0.8) and damping_warned(0.95, 0.6)
+    assert not damping_warned(0.9, 0.6)
     r = dfem("run", DS, "-o", tmp_path / "w", "--quiet", *SHORT, "--set",
              "test.shear_velocity=1.0", "--set", "test.max_shear_displacement=1e-4")
     assert r.returncode == 0, r.stderr
