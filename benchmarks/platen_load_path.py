@@ -11,7 +11,9 @@ records, at every 0.25 mm of shear:
   half's left, middle and right thirds: where the platen still bears on the specimen;
 - the platen's reaction moment per unit width [N m/m] (zero when it may tilt).
 
-    python benchmarks/platen_load_path.py [--k 0.7] [--normal-stress 0.3e6]
+    python benchmarks/platen_load_path.py [--k 0.7] [--normal-stress 0.3e6] [--set KEY=VALUE]
+
+``--set`` (repeatable) overrides a scene key of both runs, as ``dfem run --set`` does.
 
 writes benchmarks/results/platen_load_path.json and prints a markdown table.
 """
@@ -39,14 +41,15 @@ PAPER_SETS = [
 EVERY = 0.25e-3  #: [m] of shear between the recorded rows
 
 
-def run_one(loading: str, k: float, sn: float, shear: float, seed: int) -> dict:
+def run_one(loading: str, k: float, sn: float, shear: float, seed: int,
+            sets: tuple = ()) -> dict:
     from dfem.run import build_test, run_test
     from dfem.scene import load_scene
 
     scene = load_scene(ROOT / "examples" / "direct_shear.toml", PAPER_SETS + [
         f'test.normal_loading="{loading}"', f"joints.0.persistence={k}",
         f"test.normal_stress={sn}", f"test.max_shear_displacement={shear}",
-        f"tessellation.seed={seed}"])
+        f"tessellation.seed={seed}", *sets])
     lab = build_test(scene)
     W, H = scene.specimen.width, scene.specimen.height
     ys = lab.info["shear_plane_y"]
@@ -78,7 +81,7 @@ def run_one(loading: str, k: float, sn: float, shear: float, seed: int) -> dict:
 
     lab.measure = measure_more
     res = run_test(lab, None, progress=False, pictures=False)
-    return {"loading": loading, "k": k, "normal_stress": sn, "seed": seed,
+    return {"loading": loading, "k": k, "normal_stress": sn, "seed": seed, "sets": list(sets),
             "peak_shear_stress": res["peak_shear_stress"],
             "shear_displacement_at_peak": res["shear_displacement_at_peak"],
             "peak_reached": res["peak_reached"], "rows": rows}
@@ -109,11 +112,12 @@ def main(argv=None) -> int:
     ap.add_argument("--shear", type=float, default=2e-3)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--json", default=str(RESULTS))
+    ap.add_argument("--set", action="append", default=[], dest="sets")
     a = ap.parse_args(argv)
     loadings = ("platen", "tilting_platen")
     with ProcessPoolExecutor(2) as ex:
         runs = list(ex.map(run_one, loadings, [a.k] * 2, [a.normal_stress] * 2,
-                           [a.shear] * 2, [a.seed] * 2))
+                           [a.shear] * 2, [a.seed] * 2, [tuple(a.sets)] * 2))
     Path(a.json).write_text(json.dumps(runs, indent=1) + "\n")
     for r in runs:
         print(f"{r['loading']}: peak {r['peak_shear_stress'] / 1e6:.3f} MPa at "
