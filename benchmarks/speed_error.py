@@ -71,7 +71,7 @@ BAND = {"tessellation.band_width": 0.025, "tessellation.outer": "voronoi"}
 #: with sqrt(normal stress / that stress) (the same inertial number at every normal stress).
 CANDIDATES = [(2.5e-3, 0.02), (2.5e-3, 0.04), (2.0e-3, 0.04), (2.0e-3, 0.03), (2.0e-3, 0.02),
               (2.0e-3, 0.04, 0.9), (2.0e-3, 0.04, None, 1.0e6), (1.6e-3, 0.04), (2.0e-3, 0.01),
-              (2.0e-3, 0.04, 0.6)]
+              (2.0e-3, 0.04, 0.6), (2.0e-3, 0.04, 0.4)]
 CANDIDATE_KNOB = "default candidate"
 
 #: the reference run again with another time step (``--only refcheck``): how far the
