@@ -54,7 +54,9 @@ def test_persistent_joint_peak_is_friction(loading):
     assert res["residual_shear_stress"] == pytest.approx(friction, rel=0.03)
     # the platen's share of the shear load: a history column only where there is a platen,
     # and never more than its Coulomb limit (the platen touches the specimen with the flaw
-    # material's 30 degrees; 1 % for the normal stress's servo ripple, measured within 0.3 %)
+    # material's 30 degrees) over the platen's own normal force of the same row; the 1 %
+    # is for the rigid body's inertia and damping in that force balance (measured largest
+    # ratio 0.64 with the fixed platen, 0.60 tilting: the platen does not slide here)
     if loading == "traction":
         assert "platen_shear_stress" not in lab.rows[-1]
     else:
@@ -176,8 +178,8 @@ def test_tilting_platen_carries_no_moment():
         rotation[loading] = lab.rows[-1].get("platen_rotation")
     assert rotation["platen"] is None  # no rotation column for the fixed platen
     assert rotation["tilting_platen"] != 0.0
-    # the fixed platen's reaction moment is a load-path quantity (measured 2,306 N m/m
+    # the fixed platen's reaction moment is a load-path quantity (measured 2,316 N m/m
     # here); the tilting one's is only what its angular inertia and damping leave
-    # (measured 4.2 N m/m, 0.18 %), so 1 % separates the two with margin
+    # (measured 4.0 N m/m, 0.17 %), so 1 % separates the two with margin
     assert moments["platen"] > 500.0
     assert moments["tilting_platen"] < 0.01 * moments["platen"]

@@ -163,8 +163,8 @@ def build(scene: Scene) -> LabTest:
     def normal_stress(st) -> float:
         return float(t.normal_stress) if traction else float(st.body_f[p, 1]) / W
 
-    # reset after consolidation (LabTest.stage)
-    ref = {"y_p0": top_y(state), "r_p0": 0.0 if traction else float(state.body_q[p, 2])}
+    # reset after consolidation (LabTest.stage); r_p0 only for the tilting platen
+    ref = {"y_p0": top_y(state), "r_p0": 0.0}
 
     kcns = t.normal_stiffness
 
@@ -217,7 +217,7 @@ def build(scene: Scene) -> LabTest:
             if done:
                 break
         ref["y_p0"] = top_y(st)
-        if not traction:
+        if tilting:
             ref["r_p0"] = float(st.body_q[p, 2])
         ref["shearing"] = True
         m = solver.model
