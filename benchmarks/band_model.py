@@ -20,6 +20,10 @@ when other jobs share the cores. k = 0 is ``joints.0.persistence=0`` (the non-pe
 k = 0 is no joint). The band model is ``tessellation.band_width`` (and
 ``mesh.outer_zone_size``); its error is against the full model with the same normal stress,
 k and seed. Writes ``benchmarks/results/band_model.json``.
+
+``--markdown JSON`` prints a report's table, ``--cost-model JSON`` its speed-ups from the
+counted zones, contacts and cycles, and ``--seed-summary JSON [JSON ...]`` each setting's
+bias and speed-ups over the seeds of one or more reports.
 """
 
 from __future__ import annotations
@@ -207,9 +211,46 @@ def cost_model(report: dict) -> str:
     return "\n".join(out)
 
 
+def seed_summary(reports: list[dict]) -> str:
+    """Each band setting against the full model over the seeds of one or more reports: the
+    bias (mean signed per-seed error) with its standard error, the mean and largest
+    |error|, and the speed-ups of the summed loop CPU and of the summed cost model."""
+    import statistics
+
+    def cost(r):
+        return (NS_PER_ZONE * r["zones"] + NS_PER_CONTACT * r["contacts"]) * r["cycles"]
+
+    rows = [r for rep in reports for r in rep["rows"]]
+    full = {r["case"]: r for r in rows if r["band_width_H"] is None}
+    groups: dict[tuple, list] = {}
+    for r in rows:
+        if r["band_width_H"] is None:
+            continue
+        k, sn, _seed = r["case"].split("_")
+        groups.setdefault((k, sn, r["setting"]), []).append(r)
+    out = ["| case | setting | seeds | bias (standard error) | error mean (max) | per seed [%] |"
+           " speed-up (loop CPU) | speed-up (cost model) |",
+           "|---|---|---:|---:|---:|---|---:|---:|"]
+    for (k, sn, setting), rs in sorted(groups.items(), key=lambda g: (g[0][0], float(
+            g[0][1][2:]), g[0][2])):
+        errs = [r["peak_error"] for r in rs]
+        se = statistics.stdev(errs) / len(errs) ** 0.5 if len(errs) > 1 else float("nan")
+        fs = [full[r["case"]] for r in rs]
+        cpu = sum(f["loop_cpu_s"] for f in fs) / sum(r["loop_cpu_s"] for r in rs)
+        cm = sum(cost(f) for f in fs) / sum(cost(r) for r in rs)
+        per = ", ".join(f"{100 * e:+.1f}" for e in errs)
+        out.append(f"| k = {k[1:]}, {sn[2:]} MPa | {setting} | {len(rs)} | "
+                   f"{100 * statistics.mean(errs):+.2f} % ({100 * se:.2f}) | "
+                   f"{100 * statistics.mean(map(abs, errs)):.2f} % "
+                   f"({100 * max(map(abs, errs)):.2f} %) | {per} | {cpu:.2f} | {cm:.2f} |")
+    return "\n".join(out)
+
+
 if __name__ == "__main__":
     if len(sys.argv) == 3 and sys.argv[1] in ("--markdown", "--cost-model"):
         fn = markdown if sys.argv[1] == "--markdown" else cost_model
         print(fn(json.loads(Path(sys.argv[2]).read_text())))
+    elif len(sys.argv) >= 3 and sys.argv[1] == "--seed-summary":
+        print(seed_summary([json.loads(Path(f).read_text()) for f in sys.argv[2:]]))
     else:
         main()

@@ -73,12 +73,27 @@ CANDIDATES = [(2.5e-3, 0.02), (2.5e-3, 0.04), (2.0e-3, 0.04), (2.0e-3, 0.03), (2
               (2.0e-3, 0.04, 0.9), (2.0e-3, 0.04, None, 1.0e6), (1.6e-3, 0.04), (2.0e-3, 0.01),
               (2.0e-3, 0.04, 0.6), (2.0e-3, 0.04, 0.4)]
 CANDIDATE_KNOB = "default candidate"
+#: candidate UCS zone sizes [m], run with the UCS example's loading (its approach stage and
+#: platen velocity) on every UCS seed by ``--only candidates --cases ucs``
+UCS_CANDIDATES = [2.0e-3]
+
+
+def ucs_candidate_label(zone: float) -> str:
+    return f"zone {zone * 1e3:g} mm"
 
 #: the reference run again with another time step (``--only refcheck``): how far the
 #: reference itself moves under a perturbation that should not matter, the floor of any
 #: per-seed comparison against it
 REF_CHECK_KNOB = "reference check"
-REF_CHECK = ("time-step safety 0.7", {"solver.time_step_safety": 0.7})
+#: name -> (label, overrides on the reference, cases it runs on). "timestep" is a change
+#: that should not move a converged answer; "damping" is the direct shear example's own
+#: local damping (0.6; the reference runs with the scene default 0.8 cached before the
+#: example changed), to tell how much of the default's bias is the damping's and how much
+#: the reference's.
+REF_CHECKS = {
+    "timestep": ("time-step safety 0.7", {"solver.time_step_safety": 0.7}, ("ds", "ucs")),
+    "damping": ("damping 0.6", {"solver.damping_coefficient": 0.6}, ("ds",)),
+}
 
 
 def candidate_label(zone: float, velocity: float, damping: float | None = None,
@@ -117,9 +132,11 @@ def velocity_key(case: str) -> str:
 def plan(seeds: int, only: set[str], cases: set[str] | None = None,
          ucs_seeds: int | None = None,
          candidates: list | None = None,
-         knob_cases=KNOB_CASES, first_seed: int = 1) -> list[tuple[str, str, str, dict, int]]:
+         knob_cases=KNOB_CASES, first_seed: int = 1,
+         refchecks=("timestep",)) -> list[tuple[str, str, str, dict, int]]:
     """(case, knob, label, overrides, seed) of every run, seeds ``first_seed`` to ``seeds``;
-    the knobs are swept on ``knob_cases`` (full case names)."""
+    the knobs are swept on ``knob_cases`` (full case names); ``refchecks`` names the
+    entries of REF_CHECKS run with ``refcheck``."""
     runs = []
     for case in [*DS_CASES, "ucs"]:
         if cases and not any(case.startswith(c) for c in cases):
@@ -130,13 +147,21 @@ def plan(seeds: int, only: set[str], cases: set[str] | None = None,
             if "defaults" in only or case in knob_cases:
                 runs.append((case, "default", "default", {}, s))
                 runs.append((case, "reference", "reference", ref, s))
+            if "candidates" in only and case == "ucs":
+                runs.append((case, "reference", "reference", ref, s))
+                for zone in UCS_CANDIDATES:
+                    runs.append((case, CANDIDATE_KNOB, ucs_candidate_label(zone),
+                                 {"mesh.zone_size": zone}, s))
             if "candidates" in only and case != "ucs":
                 runs.append((case, "reference", "reference", ref, s))
                 for cand in CANDIDATES if candidates is None else candidates:
                     runs.append((case, CANDIDATE_KNOB, candidate_label(*cand),
                                  candidate_sets(*cand), s))
-            if "refcheck" in only and case != "ucs":
-                runs.append((case, REF_CHECK_KNOB, REF_CHECK[0], {**ref, **REF_CHECK[1]}, s))
+            if "refcheck" in only:
+                for name in refchecks:
+                    label, over, kinds = REF_CHECKS[name]
+                    if ("ucs" if case == "ucs" else "ds") in kinds:
+                        runs.append((case, REF_CHECK_KNOB, label, {**ref, **over}, s))
             if "knobs" in only and case in knob_cases:
                 for knob, (key, values) in KNOBS.items():
                     for v in values:
@@ -191,14 +216,21 @@ def main(argv=None) -> int:
     ap.add_argument("--knob-cases", default=",".join(KNOB_CASES),
                     help="cases whose knobs are swept and whose knob tables are written")
     ap.add_argument("--tables-only", action="store_true", help="rewrite tables from the cache")
+    ap.add_argument("--refchecks", default="timestep",
+                    help=f"comma list of reference checks run by --only refcheck, of "
+                         f"{', '.join(REF_CHECKS)}")
     a = ap.parse_args(argv)
     results, tables_md = Path(a.cache), Path(a.tables)
     cache = {} if a.fresh or not results.exists() else json.loads(results.read_text())
     cands = None if a.candidates is None else \
         [CANDIDATES[int(i)] for i in a.candidates.split(",")]
     kcases = tuple(a.knob_cases.split(","))
+    checks = tuple(a.refchecks.split(","))
+    for name in checks:
+        if name not in REF_CHECKS:
+            ap.error(f"--refchecks: {name!r} is not one of {', '.join(REF_CHECKS)}")
     runs = plan(a.seeds, set(a.only.split(",")), set(a.cases.split(",")), a.ucs_seeds, cands,
-                kcases, a.first_seed)
+                kcases, a.first_seed, checks)
     todo = [r for r in runs if run_key(r[0], r[1], r[2], r[4]) not in cache]
     todo.sort(key=lambda r: -cost_guess(r[3]))
     if todo and not a.tables_only:
@@ -230,16 +262,19 @@ def main(argv=None) -> int:
     return 0
 
 
-def _stats(cache, case, knob, label, seeds, only=None):
+def _stats(cache, case, knob, label, seeds, only=None, ref=("reference", "reference")):
     """mean |error| over the seeds that have both this run and the reference (of those in
-    ``only``, if given), mean time."""
+    ``only``, if given), mean time; ``ref`` = (knob, label) of the run compared against."""
     errs, times, cyc, peaks, cpus, ids = [], [], [], [], [], []
     for s in range(1, seeds + 1) if only is None else only:
         r = cache.get(run_key(case, knob, label, s))
-        ref = cache.get(run_key(case, "reference", "reference", s))
-        if r is None or ref is None or "error" in r or "error" in ref:
+        ref_run = cache.get(run_key(case, *ref, s))
+        if ref_run is None or "error" in ref_run:
             continue
-        errs.append(r["peak"] / ref["peak"] - 1.0)
+        ref_peak = ref_run["peak"]
+        if r is None or "error" in r:
+            continue
+        errs.append(r["peak"] / ref_peak - 1.0)
         times.append(r["wall_time_s"])
         cpus.append(r.get("process_cpu_s") or float("nan"))
         cyc.append(r["cycles"])
@@ -309,6 +344,18 @@ def tables(cache, seeds, knob_cases=KNOB_CASES) -> str:
                         f"({100 * c['max_error']:.2f} %) | {100 * c['bias']:+.2f} % | "
                         f"{seeds_txt} | {c['cpu']:.1f} | {r['cpu']:.1f} | "
                         f"{r['cpu'] / c['cpu']:.1f}x | {_seed_text(c['seed_ids'])} |")
+    for zone in UCS_CANDIDATES:
+        c = _stats(cache, "ucs", CANDIDATE_KNOB, ucs_candidate_label(zone), seeds)
+        r = None if c is None else \
+            _stats(cache, "ucs", "reference", "reference", seeds, c["seed_ids"])
+        if c is None or r is None:
+            continue
+        seeds_txt = ", ".join(f"{100 * e:+.2f}" for e in c["per_seed"])
+        cand.append(f"| {ucs_candidate_label(zone)} | ucs | {c['peak'] * 1e-6:.3f} | "
+                    f"{r['peak'] * 1e-6:.3f} | {100 * c['error']:.2f} % "
+                    f"({100 * c['max_error']:.2f} %) | {100 * c['bias']:+.2f} % | "
+                    f"{seeds_txt} | {c['cpu']:.1f} | {r['cpu']:.1f} | "
+                    f"{r['cpu'] / c['cpu']:.1f}x | {_seed_text(c['seed_ids'])} |")
     if cand:
         out += ["", "## Candidate direct shear defaults on every case", "",
                 "Zone size and shear velocity together, on every direct shear case (the "
@@ -316,21 +363,39 @@ def tables(cache, seeds, knob_cases=KNOB_CASES) -> str:
                 "| candidate | case | peak [MPa] | reference peak [MPa] | error mean (max) | "
                 "bias | per seed [%] | CPU [s] | reference CPU [s] | speed-up (CPU) | seeds |",
                 "|---|---|---|---|---|---|---|---|---|---|---|", *cand]
-    chk = []
-    for case in DS_CASES:
-        c = _stats(cache, case, REF_CHECK_KNOB, REF_CHECK[0], seeds)
-        if c is None:
-            continue
-        seeds_txt = ", ".join(f"{100 * e:+.2f}" for e in c["per_seed"])
-        chk.append(f"| {case} | {REF_CHECK[0]} | {100 * c['error']:.2f} % "
-                   f"({100 * c['max_error']:.2f} %) | {100 * c['bias']:+.2f} % | {seeds_txt} | "
-                   f"{_seed_text(c['seed_ids'])} |")
+    chk, vs = [], []
+    for label, _, _ in REF_CHECKS.values():
+        for case in [*DS_CASES, "ucs"]:
+            c = _stats(cache, case, REF_CHECK_KNOB, label, seeds)
+            if c is None:
+                continue
+            seeds_txt = ", ".join(f"{100 * e:+.2f}" for e in c["per_seed"])
+            chk.append(f"| {case} | {label} | {100 * c['error']:.2f} % "
+                       f"({100 * c['max_error']:.2f} %) | {100 * c['bias']:+.2f} % | "
+                       f"{seeds_txt} | {c['cpu']:.1f} | {_seed_text(c['seed_ids'])} |")
+            if label != REF_CHECKS["damping"][0]:
+                continue
+            # the example (damping 0.6) against the reference with the same damping
+            cand = candidate_label(2.0e-3, 0.04, 0.6)
+            d = _stats(cache, case, CANDIDATE_KNOB, cand, seeds, ref=(REF_CHECK_KNOB, label))
+            if d is not None:
+                seeds_txt = ", ".join(f"{100 * e:+.2f}" for e in d["per_seed"])
+                vs.append(f"| {case} | {cand} | {100 * d['error']:.2f} % "
+                          f"({100 * d['max_error']:.2f} %) | {100 * d['bias']:+.2f} % | "
+                          f"{seeds_txt} | {_seed_text(d['seed_ids'])} |")
     if chk:
         out += ["", "## The reference against itself", "",
-                "The reference run repeated with another time step (`--only refcheck`), "
-                "against the reference: the floor of any per-seed error.", "",
-                "| case | repeat | difference mean (max) | bias | per seed [%] | seeds |",
-                "|---|---|---|---|---|---|", *chk]
+                "The reference run repeated with one setting changed (`--only refcheck "
+                "--refchecks NAMES`), against the reference: a time step that should not "
+                "move a converged answer (the floor of any per-seed error), and the direct "
+                "shear example's damping.", "",
+                "| case | repeat | difference mean (max) | bias | per seed [%] | CPU [s] | "
+                "seeds |",
+                "|---|---|---|---|---|---|---|", *chk]
+    if vs:
+        out += ["", "## The example against a reference with its own damping", "",
+                "| case | run | error mean (max) | bias | per seed [%] | seeds |",
+                "|---|---|---|---|---|---|", *vs]
     for case in knob_cases:
         out += ["", f"## Knobs, one at a time: {case}", "",
                 "| knob | setting | peak [MPa] | error mean (max) | time / CPU [s] | cycles |",
