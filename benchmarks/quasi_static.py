@@ -38,12 +38,18 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--seeds", type=int, default=0,
                     help="Voronoi seeds 1..N (0: the example scene's own seed)")
+    ap.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
+                    help="scene override applied to every example (repeatable), as dfem "
+                         "run --set")
+    ap.add_argument("--json", default=None,
+                    help="results JSON (default benchmarks/results/quasi_static.json; "
+                         "give another one with --set, so the example's rows stay)")
     a = ap.parse_args(argv)
     names = [n for n in a.only.split(",") if n]
     tasks, meta = [], []
     for name in names:
         f, vkey, key = CASES[name]
-        scene = load_scene(ROOT / "examples" / f, ["output.vtu_every=0"])
+        scene = load_scene(ROOT / "examples" / f, ["output.vtu_every=0", *a.sets])
         v = getattr(scene.test, vkey)
         for seed in range(1, a.seeds + 1) if a.seeds else [None]:
             label = name if seed is None else f"{name}|seed={seed}"
@@ -73,7 +79,7 @@ def main(argv=None) -> int:
             shown = name.replace("|", ", ")  # the JSON key's "|" would split the cell
             print(f"| {shown} | {row['velocity']:g} | {row['peak'] * 1e-6:.3f} | {ch} |"
                   f" {row['wall_time_s']:.1f} |")
-    dest = ROOT / "benchmarks" / "results" / "quasi_static.json"
+    dest = Path(a.json) if a.json else ROOT / "benchmarks" / "results" / "quasi_static.json"
     prev = json.loads(dest.read_text()) if dest.exists() else {}
     for name, rows in {**out, **plain}.items():  # a template's rows are replaced
         prev[name] = sorted(rows, key=lambda r: -r["velocity"])

@@ -93,6 +93,12 @@ REF_CHECK_KNOB = "reference check"
 REF_CHECKS = {
     "timestep": ("time-step safety 0.7", {"solver.time_step_safety": 0.7}, ("ds", "ucs")),
     "damping": ("damping 0.6", {"solver.damping_coefficient": 0.6}, ("ds",)),
+    # half the reference's loading velocity, with either damping: is a slower reference
+    # settled in the damping?
+    "slow": ("0.005 m/s", {"test.shear_velocity": 0.005}, ("ds",)),
+    "slow_damping": ("0.005 m/s, damping 0.6",
+                     {"test.shear_velocity": 0.005, "solver.damping_coefficient": 0.6},
+                     ("ds",)),
 }
 
 
@@ -359,7 +365,9 @@ def tables(cache, seeds, knob_cases=KNOB_CASES) -> str:
     if cand:
         out += ["", "## Candidate direct shear defaults on every case", "",
                 "Zone size and shear velocity together, on every direct shear case (the "
-                "reference as above: 1.6 mm zones, 0.01 m/s).", "",
+                "reference as above: 1.6 mm zones, 0.01 m/s); the `ucs` rows are UCS zone "
+                "sizes with the UCS example's loading (its reference: 1.6 mm zones, "
+                "0.005 m/s).", "",
                 "| candidate | case | peak [MPa] | reference peak [MPa] | error mean (max) | "
                 "bias | per seed [%] | CPU [s] | reference CPU [s] | speed-up (CPU) | seeds |",
                 "|---|---|---|---|---|---|---|---|---|---|---|", *cand]
