@@ -85,6 +85,8 @@ def ucs_candidate_label(zone: float) -> str:
 #: reference itself moves under a perturbation that should not matter, the floor of any
 #: per-seed comparison against it
 REF_CHECK_KNOB = "reference check"
+#: the direct shear example as it is now (its damping names the "damping" check below)
+_DS_EX = load_scene(ROOT / "examples" / "direct_shear.toml")
 #: name -> (label, overrides on the reference, cases it runs on). "timestep" is a change
 #: that should not move a converged answer; "damping" is the direct shear example's own
 #: local damping (0.6; the reference runs with the scene default 0.8 cached before the
@@ -92,12 +94,14 @@ REF_CHECK_KNOB = "reference check"
 #: the reference's.
 REF_CHECKS = {
     "timestep": ("time-step safety 0.7", {"solver.time_step_safety": 0.7}, ("ds", "ucs")),
-    "damping": ("damping 0.6", {"solver.damping_coefficient": 0.6}, ("ds",)),
+    "damping": (f"damping {_DS_EX.solver.damping_coefficient:g}",
+                {"solver.damping_coefficient": _DS_EX.solver.damping_coefficient}, ("ds",)),
     # half the reference's loading velocity, with either damping: is a slower reference
     # settled in the damping?
     "slow": ("0.005 m/s", {"test.shear_velocity": 0.005}, ("ds",)),
-    "slow_damping": ("0.005 m/s, damping 0.6",
-                     {"test.shear_velocity": 0.005, "solver.damping_coefficient": 0.6},
+    "slow_damping": (f"0.005 m/s, damping {_DS_EX.solver.damping_coefficient:g}",
+                     {"test.shear_velocity": 0.005,
+                      "solver.damping_coefficient": _DS_EX.solver.damping_coefficient},
                      ("ds",)),
 }
 
@@ -383,8 +387,9 @@ def tables(cache, seeds, knob_cases=KNOB_CASES) -> str:
                        f"{seeds_txt} | {c['cpu']:.1f} | {_seed_text(c['seed_ids'])} |")
             if label != REF_CHECKS["damping"][0]:
                 continue
-            # the example (damping 0.6) against the reference with the same damping
-            cand = candidate_label(2.0e-3, 0.04, 0.6)
+            # the example against the reference with the same damping
+            cand = candidate_label(_DS_EX.mesh.zone_size, _DS_EX.test.shear_velocity,
+                                   _DS_EX.solver.damping_coefficient)
             d = _stats(cache, case, CANDIDATE_KNOB, cand, seeds, ref=(REF_CHECK_KNOB, label))
             if d is not None:
                 seeds_txt = ", ".join(f"{100 * e:+.2f}" for e in d["per_seed"])
