@@ -36,10 +36,16 @@ FIGURE = ROOT / "docs" / "figures" / "speed_error.png"
 #: and half the default loading velocity; finer than this did not fit the session's budget
 #: (docs/performance.md says what was and was not run)
 REF_ZONE = 1.6e-3
-REF = {"ds": {"mesh.zone_size": REF_ZONE, "test.shear_velocity": 0.01},
+#: The local damping is pinned at 0.8, the value every cached reference run was made with:
+#: the direct shear example has had 0.6 since 2026-12-13 22:21, and a reference that took
+#: the example's damping would silently become another reference (the "damping" check below
+#: runs the reference with the example's damping on purpose).
+REF_DAMPING = 0.8
+REF = {"ds": {"mesh.zone_size": REF_ZONE, "test.shear_velocity": 0.01,
+              "solver.damping_coefficient": REF_DAMPING},
        # constant 0.005 m/s throughout: no approach stage in the reference
        "ucs": {"mesh.zone_size": REF_ZONE, "test.platen_velocity": 0.005,
-               "test.approach_velocity": 0.005}}
+               "test.approach_velocity": 0.005, "solver.damping_coefficient": REF_DAMPING}}
 
 DS_CASES = {f"ds_k{k:g}_{sn / 1e6:g}MPa": (k, sn)
             for k in (0.0, 0.5) for sn in (0.3e6, 1.2e6, 2.4e6)}
@@ -96,9 +102,9 @@ REF_CHECKS = {
     "timestep": ("time-step safety 0.7", {"solver.time_step_safety": 0.7}, ("ds", "ucs")),
     "damping": (f"damping {_DS_EX.solver.damping_coefficient:g}",
                 {"solver.damping_coefficient": _DS_EX.solver.damping_coefficient}, ("ds",)),
-    # half the reference's loading velocity, with either damping: is a slower reference
-    # settled in the damping?
-    "slow": ("0.005 m/s", {"test.shear_velocity": 0.005}, ("ds",)),
+    # half the reference's loading velocity, with the reference's damping and with the
+    # example's: is a slower reference settled in the damping?
+    "slow": (f"0.005 m/s, damping {REF_DAMPING:g}", {"test.shear_velocity": 0.005}, ("ds",)),
     "slow_damping": (f"0.005 m/s, damping {_DS_EX.solver.damping_coefficient:g}",
                      {"test.shear_velocity": 0.005,
                       "solver.damping_coefficient": _DS_EX.solver.damping_coefficient},
