@@ -196,12 +196,14 @@ def markdown(report: dict) -> str:
 NS_PER_ZONE, NS_PER_CONTACT = 29.0, 44.0
 
 
+def cost(r: dict) -> float:
+    """The loop CPU the cost model gives a run [ns]: zones, contacts and cycles counted."""
+    return (NS_PER_ZONE * r["zones"] + NS_PER_CONTACT * r["contacts"]) * r["cycles"]
+
+
 def cost_model(report: dict) -> str:
     """Speed-up of each band row over its full model from the counted zones, contacts and
     cycles alone (free of the machine's timing noise)."""
-    def cost(r):
-        return (NS_PER_ZONE * r["zones"] + NS_PER_CONTACT * r["contacts"]) * r["cycles"]
-
     full = {r["case"]: r for r in report["rows"] if r["band_width_H"] is None}
     out = ["| case | setting | speed-up (cost model) |", "|---|---|---:|"]
     for r in report["rows"]:
@@ -216,9 +218,6 @@ def seed_summary(reports: list[dict]) -> str:
     bias (mean signed per-seed error) with its standard error, the mean and largest
     |error|, and the speed-ups of the summed loop CPU and of the summed cost model."""
     import statistics
-
-    def cost(r):
-        return (NS_PER_ZONE * r["zones"] + NS_PER_CONTACT * r["contacts"]) * r["cycles"]
 
     rows = [r for rep in reports for r in rep["rows"]]
     full = {r["case"]: r for r in rows if r["band_width_H"] is None}

@@ -110,6 +110,8 @@ REF_CHECKS = {
                       "solver.damping_coefficient": _DS_EX.solver.damping_coefficient},
                      ("ds",)),
 }
+#: (check, check it is compared against) rendered in the reference table as well
+REF_CHECK_PAIRS = [("slow_damping", "slow")]
 
 
 def candidate_label(zone: float, velocity: float, damping: float | None = None,
@@ -284,13 +286,10 @@ def _stats(cache, case, knob, label, seeds, only=None, ref=("reference", "refere
     errs, times, cyc, peaks, cpus, ids = [], [], [], [], [], []
     for s in range(1, seeds + 1) if only is None else only:
         r = cache.get(run_key(case, knob, label, s))
-        ref_run = cache.get(run_key(case, *ref, s))
-        if ref_run is None or "error" in ref_run:
+        rr = cache.get(run_key(case, *ref, s))
+        if r is None or rr is None or "error" in r or "error" in rr:
             continue
-        ref_peak = ref_run["peak"]
-        if r is None or "error" in r:
-            continue
-        errs.append(r["peak"] / ref_peak - 1.0)
+        errs.append(r["peak"] / rr["peak"] - 1.0)
         times.append(r["wall_time_s"])
         cpus.append(r.get("process_cpu_s") or float("nan"))
         cyc.append(r["cycles"])
@@ -299,12 +298,22 @@ def _stats(cache, case, knob, label, seeds, only=None, ref=("reference", "refere
     if not errs:
         return None
     n = len(errs)
+    bias = sum(errs) / n
+    # standard error of the bias (the seeds' scatter over sqrt(n)); undefined for one seed
+    se = (sum((e - bias) ** 2 for e in errs) / (n - 1) / n) ** 0.5 if n > 1 else float("nan")
     # error: mean of |per-seed error|; bias: mean of the signed per-seed errors (what is
     # left when the run-to-run crack-path scatter of a brittle specimen averages out)
     return {"error": sum(map(abs, errs)) / n, "max_error": max(map(abs, errs)),
-            "bias": sum(errs) / n, "per_seed": errs, "time": sum(times) / n,
+            "bias": bias, "bias_se": se, "per_seed": errs, "time": sum(times) / n,
             "cpu": sum(cpus) / n, "cycles": sum(cyc) / n, "peak": sum(peaks) / n, "seeds": n,
             "seed_ids": ids}
+
+
+def _error_cells(st) -> str:
+    """The "error mean (max) | bias (standard error) | per seed" cells of a _stats result."""
+    per = ", ".join(f"{100 * e:+.2f}" for e in st["per_seed"])
+    return (f"{100 * st['error']:.2f} % ({100 * st['max_error']:.2f} %) | "
+            f"{100 * st['bias']:+.2f} % ({100 * st['bias_se']:.2f}) | {per}")
 
 
 def _seed_text(ids) -> str:
@@ -333,7 +342,8 @@ def tables(cache, seeds, knob_cases=KNOB_CASES) -> str:
            "loop and outputs; what the run costs whatever else shares the cores); the "
            "speed-up is the ratio of CPU seconds.", "",
            "## Template defaults against the converged reference", "",
-           "| case | default peak [MPa] | reference peak [MPa] | error mean (max) | bias | "
+           "| case | default peak [MPa] | reference peak [MPa] | error mean (max) | "
+           "bias (standard error) | "
            "default time / CPU [s] | reference time / CPU [s] | speed-up (CPU) | seeds |",
            "|---|---|---|---|---|---|---|---|---|"]
     for case in [*DS_CASES, "ucs"]:
@@ -343,34 +353,21 @@ def tables(cache, seeds, knob_cases=KNOB_CASES) -> str:
             continue
         out.append(f"| {case} | {d['peak'] * 1e-6:.3f} | {r['peak'] * 1e-6:.3f} | "
                    f"{100 * d['error']:.2f} % ({100 * d['max_error']:.2f} %) | "
-                   f"{100 * d['bias']:+.2f} % | "
+                   f"{100 * d['bias']:+.2f} % ({100 * d['bias_se']:.2f}) | "
                    f"{d['time']:.1f} / {d['cpu']:.1f} | {r['time']:.1f} / {r['cpu']:.1f} | "
                    f"{r['cpu'] / d['cpu']:.1f}x | {d['seeds']} |")
     cand = []
-    for cnd in CANDIDATES:
-        for case in DS_CASES:
-            c = _stats(cache, case, CANDIDATE_KNOB, candidate_label(*cnd), seeds)
-            r = None if c is None else \
-                _stats(cache, case, "reference", "reference", seeds, c["seed_ids"])
-            if c is None or r is None:
-                continue
-            seeds_txt = ", ".join(f"{100 * e:+.2f}" for e in c["per_seed"])
-            cand.append(f"| {candidate_label(*cnd)} | {case} | {c['peak'] * 1e-6:.3f} | "
-                        f"{r['peak'] * 1e-6:.3f} | {100 * c['error']:.2f} % "
-                        f"({100 * c['max_error']:.2f} %) | {100 * c['bias']:+.2f} % | "
-                        f"{seeds_txt} | {c['cpu']:.1f} | {r['cpu']:.1f} | "
-                        f"{r['cpu'] / c['cpu']:.1f}x | {_seed_text(c['seed_ids'])} |")
-    for zone in UCS_CANDIDATES:
-        c = _stats(cache, "ucs", CANDIDATE_KNOB, ucs_candidate_label(zone), seeds)
+    for label, case in [*((candidate_label(*cnd), case) for cnd in CANDIDATES
+                          for case in DS_CASES),
+                        *((ucs_candidate_label(zone), "ucs") for zone in UCS_CANDIDATES)]:
+        c = _stats(cache, case, CANDIDATE_KNOB, label, seeds)
         r = None if c is None else \
-            _stats(cache, "ucs", "reference", "reference", seeds, c["seed_ids"])
+            _stats(cache, case, "reference", "reference", seeds, c["seed_ids"])
         if c is None or r is None:
             continue
-        seeds_txt = ", ".join(f"{100 * e:+.2f}" for e in c["per_seed"])
-        cand.append(f"| {ucs_candidate_label(zone)} | ucs | {c['peak'] * 1e-6:.3f} | "
-                    f"{r['peak'] * 1e-6:.3f} | {100 * c['error']:.2f} % "
-                    f"({100 * c['max_error']:.2f} %) | {100 * c['bias']:+.2f} % | "
-                    f"{seeds_txt} | {c['cpu']:.1f} | {r['cpu']:.1f} | "
+        cand.append(f"| {label} | {case} | {c['peak'] * 1e-6:.3f} | "
+                    f"{r['peak'] * 1e-6:.3f} | {_error_cells(c)} | "
+                    f"{c['cpu']:.1f} | {r['cpu']:.1f} | "
                     f"{r['cpu'] / c['cpu']:.1f}x | {_seed_text(c['seed_ids'])} |")
     if cand:
         out += ["", "## Candidate direct shear defaults on every case", "",
@@ -379,41 +376,47 @@ def tables(cache, seeds, knob_cases=KNOB_CASES) -> str:
                 "sizes with the UCS example's loading (its reference: 1.6 mm zones, "
                 "0.005 m/s).", "",
                 "| candidate | case | peak [MPa] | reference peak [MPa] | error mean (max) | "
-                "bias | per seed [%] | CPU [s] | reference CPU [s] | speed-up (CPU) | seeds |",
+                "bias (standard error) | per seed [%] | CPU [s] | reference CPU [s] | "
+                "speed-up (CPU) | seeds |",
                 "|---|---|---|---|---|---|---|---|---|---|---|", *cand]
     chk, vs = [], []
+    # the example as it is now, against every reference check (the checks run on the
+    # reference, so this is the example against a reference made another way)
+    example = candidate_label(_DS_EX.mesh.zone_size, _DS_EX.test.shear_velocity,
+                              _DS_EX.solver.damping_coefficient)
     for label, _, _ in REF_CHECKS.values():
         for case in [*DS_CASES, "ucs"]:
             c = _stats(cache, case, REF_CHECK_KNOB, label, seeds)
-            if c is None:
-                continue
-            seeds_txt = ", ".join(f"{100 * e:+.2f}" for e in c["per_seed"])
-            chk.append(f"| {case} | {label} | {100 * c['error']:.2f} % "
-                       f"({100 * c['max_error']:.2f} %) | {100 * c['bias']:+.2f} % | "
-                       f"{seeds_txt} | {c['cpu']:.1f} | {_seed_text(c['seed_ids'])} |")
-            if label != REF_CHECKS["damping"][0]:
-                continue
-            # the example against the reference with the same damping
-            cand = candidate_label(_DS_EX.mesh.zone_size, _DS_EX.test.shear_velocity,
-                                   _DS_EX.solver.damping_coefficient)
-            d = _stats(cache, case, CANDIDATE_KNOB, cand, seeds, ref=(REF_CHECK_KNOB, label))
+            if c is not None:
+                chk.append(f"| {case} | {label} | {_error_cells(c)} | {c['cpu']:.1f} | "
+                           f"{_seed_text(c['seed_ids'])} |")
+            d = _stats(cache, case, CANDIDATE_KNOB, example, seeds, ref=(REF_CHECK_KNOB, label))
             if d is not None:
-                seeds_txt = ", ".join(f"{100 * e:+.2f}" for e in d["per_seed"])
-                vs.append(f"| {case} | {cand} | {100 * d['error']:.2f} % "
-                          f"({100 * d['max_error']:.2f} %) | {100 * d['bias']:+.2f} % | "
-                          f"{seeds_txt} | {_seed_text(d['seed_ids'])} |")
+                vs.append(f"| {case} | {label} | {_error_cells(d)} | "
+                          f"{_seed_text(d['seed_ids'])} |")
+    for name, base in REF_CHECK_PAIRS:
+        for case in DS_CASES:
+            c = _stats(cache, case, REF_CHECK_KNOB, REF_CHECKS[name][0], seeds,
+                       ref=(REF_CHECK_KNOB, REF_CHECKS[base][0]))
+            if c is not None:
+                chk.append(f"| {case} | {REF_CHECKS[name][0]} against "
+                           f"{REF_CHECKS[base][0]} | {_error_cells(c)} | {c['cpu']:.1f} | "
+                           f"{_seed_text(c['seed_ids'])} |")
     if chk:
         out += ["", "## The reference against itself", "",
                 "The reference run repeated with one setting changed (`--only refcheck "
                 "--refchecks NAMES`), against the reference: a time step that should not "
                 "move a converged answer (the floor of any per-seed error), and the direct "
                 "shear example's damping.", "",
-                "| case | repeat | difference mean (max) | bias | per seed [%] | CPU [s] | "
-                "seeds |",
+                "| case | repeat | difference mean (max) | bias (standard error) | "
+                "per seed [%] | CPU [s] | seeds |",
                 "|---|---|---|---|---|---|---|", *chk]
     if vs:
-        out += ["", "## The example against a reference with its own damping", "",
-                "| case | run | error mean (max) | bias | per seed [%] | seeds |",
+        out += ["", "## The example against the reference checks", "",
+                f"The direct shear example as it is now ({example}) against each "
+                "reference check run as the reference.", "",
+                "| case | reference check | error mean (max) | bias (standard error) | "
+                "per seed [%] | seeds |",
                 "|---|---|---|---|---|---|", *vs]
     for case in knob_cases:
         out += ["", f"## Knobs, one at a time: {case}", "",
