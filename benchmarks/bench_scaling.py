@@ -7,7 +7,8 @@ Run: ``.venv/bin/python benchmarks/bench_scaling.py [--quick]`` (part of ``make 
 docs/performance.md.
 
 Each size is ``examples/direct_shear.toml`` with the specimen scaled (aspect 2:1, the joint
-on the shear plane at mid-height), the same 7 mm Voronoi blocks and 2.5 mm zones, 20 Lloyd
+on the shear plane at mid-height), the same 7 mm Voronoi blocks and the example's zones
+(2 mm since 2026-12-13; 2.5 mm when this benchmark was written), 20 Lloyd
 relaxation steps (set here, whatever the example uses: the example had 100 when this was
 written, 5 since; 20 keeps the tessellation of ~15,000 blocks near a minute, and block
 shapes do not change the cost of a cycle), built by the direct shear template (box,
@@ -34,6 +35,7 @@ import os
 import platform
 import sys
 import time
+import tomllib
 from pathlib import Path
 
 import numba
@@ -46,8 +48,10 @@ OUT = HERE / "results" / "scaling.json"
 SCENE = ROOT / "examples" / "direct_shear.toml"
 QUICK = "--quick" in sys.argv or os.environ.get("DFEM_BENCH_QUICK") == "1"
 TARGETS = [1_000, 10_000] if QUICK else [1_000, 10_000, 100_000, 1_000_000]
-#: zones of the paper's specimen (0.10 x 0.05 m) with 20 relaxation iterations, about
-ZONES_PER_M2 = 2702 / (0.10 * 0.05)
+#: zones per m2 of the paper's specimen (0.10 x 0.05 m) with 20 relaxation iterations:
+#: 2,702 with 2.5 mm zones, and as 1 / zone size^2 for the example's (4,029 with 2 mm)
+ZONES_PER_M2 = 2702 / (0.10 * 0.05) * (2.5e-3 / tomllib.loads(SCENE.read_text())["mesh"][
+    "zone_size"]) ** 2
 ROUNDS = 3
 BUDGET_S = 0.6 if QUICK else 1.5  #: seconds per timed run
 
