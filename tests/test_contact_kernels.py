@@ -36,7 +36,7 @@ def test_compiled_contact_update_equals_py_func():
     for k in range(c.count):
         r = kc.contact_one.py_func(k, st.node_x, st.node_v, *edges, ci, cp, cs, cm, cside,
                                    cfo, 1e-4)
-        assert r[0] in (0, 1, 2) and r[3] in (0, 1)
+        assert r[0] in (0, 1, 2) and r[2] in (0, 1)
     fc = np.zeros_like(st.node_x)
     kc.contact_step(st.node_x, st.node_v, fc, a)
     # same arithmetic in the same order: agreement to round-off (1e-12 relative)

@@ -200,9 +200,12 @@ def contact_one(c, node_x, node_v, edge_nodes, edge_next, edge_prev, node_bwd, n
                 cp, cs, cm, cside, cfo, dt):
     """Update contact ``c``: geometry, law, force into ``cfo[c]``.
 
-    Returns (event, dissipated energy [J/m], stored elastic energy [J/m], lost), ``lost``
-    = 1 when a touching point has just run off the corner of its block (the broad phase
-    must then look for the block it passes onto)."""
+    Returns (event, dissipated energy [J/m], lost, node, edge start node, edge end node,
+    xi, fx, fy): ``lost`` = 1 when a touching point has just run off the corner of its
+    block (the broad phase must then look for the block it passes onto); the rest are the
+    values the force scatter needs (as stored in ``ci``, ``cs`` and ``cfo``). The stored
+    elastic energy is not computed here: only the last step of a ``run_steps`` call reads
+    it, and :func:`contact_energy` gives it from ``cs`` and ``cp`` then."""
     i = ci[c, CI_NODE]
     x = node_x[i, 0]
     y = node_x[i, 1]
@@ -259,29 +262,29 @@ def contact_one(c, node_x, node_v, edge_nodes, edge_next, edge_prev, node_bwd, n
         cm[c, CM_FAIL] = event
         cs[c, CS_FX] = x
         cs[c, CS_FY] = y
-    cfo[c, 0] = lw * (sn * ty + tau * tx)
-    cfo[c, 1] = lw * (-sn * tx + tau * ty)
-    stored = 0.5 * lw * (sn * sn / cp[c, CP_KN] + tau * tau / cp[c, CP_KS])
-    return event, diss * lw, stored, lost
+    fx = lw * (sn * ty + tau * tx)
+    fy = lw * (-sn * tx + tau * ty)
+    cfo[c, 0] = fx
+    cfo[c, 1] = fy
+    return event, diss * lw, lost, i, p, q, s, fx, fy
 
 
 @njit(cache=True, parallel=True)
 def contact_forces_par(n, node_x, node_v, edges, ci, cp, cs, cm, cside, cfo, dt, step,
                        time):
     """All contacts in parallel (each writes only its own rows); returns
-    (tension events, shear events, dissipated energy [J/m], stored energy [J/m],
-    points that ran off a corner)."""
+    (tension events, shear events, dissipated energy [J/m], points that ran off a
+    corner)."""
     nt = 0
     nsh = 0
     w = 0.0
-    es = 0.0
     nl = 0
     edge_nodes, edge_next, edge_prev, node_bwd, node_fwd = edges
     for c in prange(n):
-        ev, d, st, lost = contact_one(c, node_x, node_v, edge_nodes, edge_next, edge_prev, node_bwd,
-                                node_fwd, ci, cp, cs, cm, cside, cfo, dt)
+        ev, d, lost, _i, _p, _q, _s, _fx, _fy = contact_one(
+            c, node_x, node_v, edge_nodes, edge_next, edge_prev, node_bwd, node_fwd, ci, cp,
+            cs, cm, cside, cfo, dt)
         w += d
-        es += st
         nl += lost
         if ev != FAIL_NONE:
             ci[c, CI_FSTEP] = step
@@ -290,7 +293,7 @@ def contact_forces_par(n, node_x, node_v, edges, ci, cp, cs, cm, cside, cfo, dt,
                 nt += 1
             else:
                 nsh += 1
-    return nt, nsh, w, es, nl
+    return nt, nsh, w, nl
 
 
 # parallel=True although nothing here runs in parallel (as zones_and_nodes_ser in
@@ -303,18 +306,18 @@ def contact_forces_ser(n, node_x, node_v, node_fc, edges, ci, cp, cs, cm, cside,
                        time):
     """Serial :func:`contact_forces_par` with the scatter of
     :func:`scatter_contact_forces` fused into the same loop (same order of additions into
-    ``node_fc``, so the same numbers); returns the same tuple."""
+    ``node_fc``, so the same numbers); returns the same tuple. The scatter takes the
+    node, edge nodes, xi and force from :func:`contact_one` (the values it stores)."""
     nt = 0
     nsh = 0
     w = 0.0
-    es = 0.0
     nl = 0
     edge_nodes, edge_next, edge_prev, node_bwd, node_fwd = edges
     for c in range(n):
-        ev, d, st, lost = contact_one(c, node_x, node_v, edge_nodes, edge_next, edge_prev,
-                                      node_bwd, node_fwd, ci, cp, cs, cm, cside, cfo, dt)
+        ev, d, lost, i, p, q, s, fx, fy = contact_one(
+            c, node_x, node_v, edge_nodes, edge_next, edge_prev, node_bwd, node_fwd, ci, cp,
+            cs, cm, cside, cfo, dt)
         w += d
-        es += st
         nl += lost
         if ev != FAIL_NONE:
             ci[c, CI_FSTEP] = step
@@ -323,20 +326,13 @@ def contact_forces_ser(n, node_x, node_v, node_fc, edges, ci, cp, cs, cm, cside,
                 nt += 1
             else:
                 nsh += 1
-        i = ci[c, CI_NODE]
-        e = ci[c, CI_EDGE]
-        p = edge_nodes[e, 0]
-        q = edge_nodes[e, 1]
-        s = cs[c, CS_XI]
-        fx = cfo[c, 0]
-        fy = cfo[c, 1]
         node_fc[i, 0] += fx
         node_fc[i, 1] += fy
         node_fc[p, 0] -= (1.0 - s) * fx
         node_fc[p, 1] -= (1.0 - s) * fy
         node_fc[q, 0] -= s * fx
         node_fc[q, 1] -= s * fy
-    return nt, nsh, w, es, nl
+    return nt, nsh, w, nl
 
 
 @njit(cache=True)
@@ -393,8 +389,9 @@ def contact_step(node_x, node_v, node_fc, contacts):
     ``node_fc``, books
     failures and dissipated energy, and raises ``ctr[C_FLAG]`` when a boundary node has
     moved more than half the skin since the last broad-phase rebuild (the caller then ends
-    the chunk and :meth:`dfem.contact.state.Contacts.refresh` rebuilds). Returns the elastic
-    energy stored in the contacts [J/m].
+    the chunk and :meth:`dfem.contact.state.Contacts.refresh` rebuilds). Returns nothing:
+    the elastic energy stored in the contacts is :func:`contact_stored` of the same arrays
+    (the step loop books it after its last step).
     """
     (ci, cp, cs, cm, cside, cfo, edge_nodes, edge_next, edge_prev, node_bwd, node_fwd, x_ref,
      bnodes, params, ctr) = contacts
@@ -406,12 +403,12 @@ def contact_step(node_x, node_v, node_fc, contacts):
     # parallel runs (Contacts.set_run(parallel=True)): prange over contacts into their own
     # rows, then the serial scatter; serial runs: one loop without a thread region
     if params[P_PAR] != 0.0:
-        nt, nsh, w, es, nl = contact_forces_par(n, node_x, node_v, edges, ci, cp, cs, cm,
-                                                cside, cfo, dt, step, time)
+        nt, nsh, w, nl = contact_forces_par(n, node_x, node_v, edges, ci, cp, cs, cm, cside,
+                                            cfo, dt, step, time)
         scatter_contact_forces(n, node_fc, edge_nodes, ci, cs, cfo)
     else:
-        nt, nsh, w, es, nl = contact_forces_ser(n, node_x, node_v, node_fc, edges, ci, cp, cs,
-                                                cm, cside, cfo, dt, step, time)
+        nt, nsh, w, nl = contact_forces_ser(n, node_x, node_v, node_fc, edges, ci, cp, cs, cm,
+                                            cside, cfo, dt, step, time)
     ctr[C_NTEN] += nt
     ctr[C_NSHEAR] += nsh
     ctr[C_EVENTS] += nt + nsh
@@ -421,7 +418,6 @@ def contact_step(node_x, node_v, node_fc, contacts):
         ctr[C_FLAG] |= FLAG_REBUILD
     ctr[C_STEP] = step + 1
     params[P_TIME] = time + dt
-    return es
 
 
 @njit(cache=True)
@@ -440,9 +436,22 @@ def contact_forces(node_x, node_v, node_fc, contacts):
 @overload(contact_forces, jit_options={"cache": True})
 def _contact_forces_ov(node_x, node_v, node_fc, contacts):
     if len(contacts) == 0:
-        return lambda node_x, node_v, node_fc, contacts: 0.0
+        return lambda node_x, node_v, node_fc, contacts: None
     return lambda node_x, node_v, node_fc, contacts: contact_step(node_x, node_v, node_fc,
                                                                   contacts)
+
+
+def contact_stored(contacts):
+    """Elastic energy stored in the contacts [J/m] (:func:`contact_energy` of the contact
+    tuple's arrays), 0.0 for ``()`` (compile-time choice)."""
+    raise NotImplementedError("only callable from numba-compiled code")
+
+
+@overload(contact_stored, jit_options={"cache": True})
+def _contact_stored_ov(contacts):
+    if len(contacts) == 0:
+        return lambda contacts: 0.0
+    return lambda contacts: contact_energy(contacts[14][C_COUNT], contacts[1], contacts[2])
 
 
 def contacts_pending(contacts):
@@ -854,8 +863,8 @@ def node_stiffness_rows(n, nn, ci, cp, cs, edge_nodes):
 
 @njit(cache=True)
 def repeat_contact_step(nsteps, node_x, node_v, node_fc, contacts):
-    """Call :func:`contact_step` ``nsteps`` times (benchmarks); returns the last energy."""
-    e = 0.0
+    """Call :func:`contact_step` ``nsteps`` times (benchmarks); returns the stored energy
+    after the last (as the step loop books it)."""
     for _ in range(nsteps):
-        e = contact_step(node_x, node_v, node_fc, contacts)
-    return e
+        contact_step(node_x, node_v, node_fc, contacts)
+    return contact_stored(contacts)

@@ -62,7 +62,9 @@ def spring_forces(node_x, node_fc, spring_a, spring_b, spring_k, spring_rest, sp
 
 @njit(cache=True)
 def interaction_forces(node_x, node_v, node_fc, springs, contacts):
-    """All node-to-node interactions of one step; returns their stored energy [J/m].
+    """All node-to-node interactions of one step; returns the springs' stored energy
+    [J/m] (the contacts' is :func:`dfem.kernels.contacts.contact_stored` of the same
+    arrays, which the step loop adds after its last step).
 
     ``springs = (spring_a, spring_b, spring_k, spring_rest, spring_anchor)`` (see
     :func:`spring_forces`); ``contacts`` is ``()`` or the tuple of contact arrays of
@@ -71,7 +73,8 @@ def interaction_forces(node_x, node_v, node_fc, springs, contacts):
     """
     a, b, k, rest, anchor = springs
     e = spring_forces(node_x, node_fc, a, b, k, rest, anchor)
-    return e + contact_forces(node_x, node_v, node_fc, contacts)
+    contact_forces(node_x, node_v, node_fc, contacts)
+    return e
 
 
 @njit(cache=True)

@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from dfem.kernels.contacts import contacts_pending
+from dfem.kernels.contacts import contact_stored, contacts_pending
 from dfem.kernels.interactions import interaction_forces, pressure_forces
 from dfem.kernels.zones import zone_force_one, zone_forces_scatter
 
@@ -439,10 +439,16 @@ def run_steps(nsteps, dt, parallel, zones, nodes, bodies, springs, contacts, loa
         bodies_update(bodies, node_x, node_v, node_fc, node_fl, node_fe, dt, dkind, alpha,
                       cvisc, acc)
         ke = acc[E_KIN_HALF]
+        status = STATUS_OK
         if not np.isfinite(ke):
-            return step + 1, STATUS_NONFINITE
-        if ke > guard_factor * (e_in0 + acc[E_IN_ABS]) and ke > 0.0:
-            return step + 1, STATUS_RUNAWAY
-        if contacts_pending(contacts):
-            return step + 1, STATUS_CONTACTS
+            status = STATUS_NONFINITE
+        elif ke > guard_factor * (e_in0 + acc[E_IN_ABS]) and ke > 0.0:
+            status = STATUS_RUNAWAY
+        elif contacts_pending(contacts):
+            status = STATUS_CONTACTS
+        if status != STATUS_OK or step == nsteps - 1:
+            # the contacts' stored energy of this (last) step, from the arrays it wrote:
+            # the same sum the contact loop formed every step until 2026-12-14
+            acc[E_SPRING] += contact_stored(contacts)
+            return step + 1, status
     return nsteps, STATUS_OK
