@@ -41,16 +41,14 @@ import sys
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from band_model import BASE, SCENE, ZONE, H, _floats  # noqa: E402
 from cycle_parts import Parts, serial  # noqa: E402
 
 from dfem.run import build_test, run_test  # noqa: E402
 from dfem.scene import load_scene  # noqa: E402
 
-SCENE = ROOT / "examples" / "direct_shear.toml"
-H = 0.05  #: specimen height of examples/direct_shear.toml [m]
 PARTS = ("zones", "nodes", "contact", "cycle", "bare")
 LABELS = {"zones": "zone forces", "nodes": "node update", "contact": "contacts",
           "cycle": "whole compiled step", "bare": "bare kernel"}
@@ -63,19 +61,14 @@ def build(sets: list[str]):
     return lab
 
 
-def _floats(text: str) -> list[float]:
-    return [float(v) for v in str(text).split(",") if v.strip()]
-
-
-def measure(seed: int, sn: float, k: float, at: float, bw: float, fac: float, zone: float,
-            rounds: int, steps: int) -> dict:
+def measure(seed: int, sn: float, k: float, at: float, bw: float, fac: float, rounds: int,
+            steps: int) -> dict:
     """One case at one state: both models built and run to ``at``, parts timed."""
-    common = ["solver.threads=1", "output.vtu_every=0", "solver.mass_scaling=true",
-              f"tessellation.seed={seed}", f"test.normal_stress={sn}",
+    common = [*BASE, f"tessellation.seed={seed}", f"test.normal_stress={sn}",
               f"joints.0.persistence={k}", f"test.max_shear_displacement={at}"]
     models = {"full": common,
               "band": common + [f"tessellation.band_width={bw * H:.6g}",
-                                f"mesh.outer_zone_size={fac * zone:.6g}"]}
+                                f"mesh.outer_zone_size={fac * ZONE:.6g}"]}
     labs = {name: build(sets) for name, sets in models.items()}
     best: dict[tuple, float] = {}
     for _ in range(max(1, rounds)):
@@ -111,7 +104,6 @@ def main(argv=None) -> dict:
     ap.add_argument("--json", default=None)
     a = ap.parse_args(argv)
     bw, fac = (float(v) for v in a.band.split(":"))
-    zone = load_scene(SCENE).mesh.zone_size
     rows = []
     report = {
         "command": "python benchmarks/band_parts.py " + " ".join(argv or sys.argv[1:]),
@@ -123,7 +115,7 @@ def main(argv=None) -> dict:
     for sn in _floats(a.normal_stress):
         for seed in (int(v) for v in _floats(a.seeds)):
             for at in _floats(a.at):
-                rows.append(measure(seed, sn, a.k, at, bw, fac, zone, a.rounds, a.steps))
+                rows.append(measure(seed, sn, a.k, at, bw, fac, a.rounds, a.steps))
                 print(markdown_row(rows[-1]), flush=True)
                 if a.json:
                     report["load_average_end"] = list(os.getloadavg())
@@ -170,6 +162,10 @@ def markdown(report: dict) -> str:
     out.append("- every row, summed: " + ", ".join(
         f"{LABELS[p]} {summed('full', p) / summed('band', p):.2f}x" for p in PARTS)
         + " (full over band per cycle)")
+    out.append("- the contacts, every row summed: " + ", ".join(
+        f"{m} {100 * summed(m, 'contact') / summed(m, 'cycle'):.0f} % of the whole step, "
+        f"{1e3 * summed(m, 'contact') / sum(r['models'][m]['contacts'] for r in rows):.1f} "
+        "ns per contact" for m in ("full", "band")))
     for sn, v in sorted(by_stress.items()):
         out.append(f"- {sn / 1e6:g} MPa, {len(v)} seed(s): predicted loop speed-up "
                    f"**{sum(x for x, _ in v) / sum(y for _, y in v):.2f}x** (summed over "
