@@ -8,7 +8,7 @@ the peak at each velocity, the change on halving, and the loop time.
     python benchmarks/quasi_static.py [--quarter] [--only ucs,brazilian] [--seeds N]
 
 ``--seeds N`` repeats each pair on Voronoi seeds 1..N (default: the example's own seed
-only); the JSON then keeps each seed's rows under ``"<template>|seed=<s>"``.
+only), ``--seed-list 5,6,7,8`` on the seeds listed; the JSON then keeps each seed's rows under ``"<template>|seed=<s>"``.
 """
 
 from __future__ import annotations
@@ -38,6 +38,8 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--seeds", type=int, default=0,
                     help="Voronoi seeds 1..N (0: the example scene's own seed)")
+    ap.add_argument("--seed-list", default="",
+                    help="comma-separated Voronoi seeds instead of 1..N (e.g. 5,6,7,8)")
     ap.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
                     help="scene override applied to every example (repeatable), as dfem "
                          "run --set")
@@ -51,7 +53,9 @@ def main(argv=None) -> int:
         f, vkey, key = CASES[name]
         scene = load_scene(ROOT / "examples" / f, ["output.vtu_every=0", *a.sets])
         v = getattr(scene.test, vkey)
-        for seed in range(1, a.seeds + 1) if a.seeds else [None]:
+        seeds = ([int(x) for x in a.seed_list.split(",") if x] if a.seed_list
+                 else list(range(1, a.seeds + 1)))
+        for seed in seeds or [None]:
             label = name if seed is None else f"{name}|seed={seed}"
             extra = {} if seed is None else {"tessellation.seed": seed}
             # the example's own seed also gives the template's plain row
