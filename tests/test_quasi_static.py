@@ -8,12 +8,14 @@ loading") by `python benchmarks/quasi_static.py`.
 
 The UCS runs at full size (`test_ucs_at_full_size...` below): its coarse versions are no
 proxy. Halving the example's 0.005 m/s (after its 0.02 m/s approach stage) changed the
-UCS by 0.11-1.60 % on Voronoi seeds 1-4 (0.72 % on seed 1, the example's;
-`benchmarks/quasi_static.py --only ucs --seeds 4`, docs/labtests.md); halving the former
-0.01 m/s changed it by up to 8.9 % (seed 2). With 10 mm blocks halving changed it by
+UCS by 0.17-0.50 % on Voronoi seeds 1 and 3-8 with the example's 2 mm zones (0.50 % on seed
+1, the example's), and by 7.45 % on seed 2, whose UCS is reproducible at no setting, the
+1.6 mm reference's included (`benchmarks/quasi_static.py --only ucs`, docs/performance.md,
+"The UCS example moves to 2 mm zones"); with the former 2.5 mm zones 0.11-1.60 % on seeds
+1-4; halving the former 0.01 m/s changed it by up to 8.9 % (seed 2). With 10 mm blocks halving changed it by
 4.5 % and with the 7 mm blocks in 4 mm zones by 15 %, where the two velocities broke the
 specimen along different paths (a brittle specimen's peak is path-dependent). The
-full-size pair, two runs side by side, is the suite's longest test (about 2 minutes).
+full-size pair, two runs side by side, is the suite's longest test (2-4 minutes).
 """
 
 from pathlib import Path
@@ -60,7 +62,7 @@ def test_halving_the_default_velocity_changes_the_peak_by_under_2_percent(name):
 
 
 def test_ucs_at_full_size_halving_the_default_velocity_changes_the_ucs_by_under_2_percent():
-    """The example UCS scene as users run it (7 mm blocks, 2.5 mm zones), at its default
+    """The example UCS scene as users run it (7 mm blocks, 2 mm zones), at its default
     platen velocity and at half of it, side by side on two processes."""
     from dfem.labtests.sweep import run_tasks, task
 
