@@ -8,7 +8,8 @@ the peak at each velocity, the change on halving, and the loop time.
     python benchmarks/quasi_static.py [--quarter] [--only ucs,brazilian] [--seeds N]
 
 ``--seeds N`` repeats each pair on Voronoi seeds 1..N (default: the example's own seed
-only), ``--seed-list 5,6,7,8`` on the seeds listed; the JSON then keeps each seed's rows under ``"<template>|seed=<s>"``.
+only), ``--seed-list 5,6,7,8`` on the seeds listed (not both); the JSON then keeps each
+seed's rows under ``"<template>|seed=<s>"``.
 """
 
 from __future__ import annotations
@@ -36,10 +37,11 @@ def main(argv=None) -> int:
     ap.add_argument("--quarter", action="store_true", help="also run at v/4")
     ap.add_argument("--only", default=",".join(CASES))
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--seeds", type=int, default=0,
-                    help="Voronoi seeds 1..N (0: the example scene's own seed)")
-    ap.add_argument("--seed-list", default="",
-                    help="comma-separated Voronoi seeds instead of 1..N (e.g. 5,6,7,8)")
+    which = ap.add_mutually_exclusive_group()
+    which.add_argument("--seeds", type=int, default=0,
+                       help="Voronoi seeds 1..N (0: the example scene's own seed)")
+    which.add_argument("--seed-list", default="",
+                       help="comma-separated Voronoi seeds instead of 1..N (e.g. 5,6,7,8)")
     ap.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
                     help="scene override applied to every example (repeatable), as dfem "
                          "run --set")
