@@ -21,6 +21,7 @@ from numba.core.errors import NumbaPerformanceWarning
 from dfem.errors import DfemInputError, InstabilityError, require
 from dfem.fem import zone_stress
 from dfem.kernels import step as ks
+from dfem.kernels import zones as kz
 
 DAMPING_KINDS = {"none": ks.DAMP_NONE, "local": ks.DAMP_LOCAL, "viscous": ks.DAMP_VISCOUS}
 
@@ -117,6 +118,10 @@ class Solver:
         self.acc = np.zeros(ks.ENERGY_SIZE)
         self.energy0: float | None = None
         self._zone_f = np.zeros((model.zone_count, 6))
+        # row arrays of the serial zone kernel (dfem.kernels.zones.zone_forces_soa): scratch
+        # but for the fixed rows, refilled from the model by every _kernel_args
+        self._zone_in = np.zeros((kz.ZONE_IN_ROWS, model.zone_count))
+        self._zone_out = np.zeros((kz.ZONE_OUT_ROWS, model.zone_count))
         #: the Contacts of issue 4, set by :func:`dfem.contact.driver.attach`; when given,
         #: :meth:`run` delegates to :func:`dfem.contact.driver.run_with_contacts`
         self.contacts = None
@@ -320,8 +325,12 @@ class Solver:
 
     def _kernel_args(self, state):
         m = self.model
+        if self._zone_in.shape[1] != m.zone_count:
+            self._zone_in = np.zeros((kz.ZONE_IN_ROWS, m.zone_count))
+            self._zone_out = np.zeros((kz.ZONE_OUT_ROWS, m.zone_count))
+        kz.zone_soa_static(m.zone_dndx, m.zone_area, m.zone_lam, m.zone_mu, self._zone_in)
         zones = (m.zone_nodes, m.zone_dndx, m.zone_area, m.zone_lam, m.zone_mu,
-                 m.node_zone_ptr, m.node_zone_idx, self._zone_f)
+                 m.node_zone_ptr, m.node_zone_idx, self._zone_f, self._zone_in, self._zone_out)
         n = m.node_count
         if not hasattr(self, "_work") or self._work[0].shape[0] != n:
             self._work = (np.zeros((n, 2)), np.zeros((n, 2)))

@@ -160,6 +160,29 @@ def test_zone_kernel_matches_python_function():
     assert np.allclose(f1, f2, rtol=1e-12, atol=1e-6) and e1 == pytest.approx(e2, rel=1e-12)
 
 
+def test_vectorised_zone_kernel_is_bit_identical():
+    """The serial step's zone kernel (row arrays, AVX2) gives zone_forces_scatter's forces
+    and energy to the bit: the same operations per zone, the same order of additions per
+    node. Exact equality, no tolerance: anything else would change every run's numbers."""
+    from dfem.kernels import zones as kz
+
+    m = _block_model()
+    rng = np.random.default_rng(1)
+    x = np.array(m.node_x0) + 1e-3 * rng.standard_normal(m.node_x0.shape)
+    # a large rotation as well, where the polar decomposition matters
+    c, s = np.cos(0.7), np.sin(0.7)
+    x = x @ np.array([[c, s], [-s, c]])
+    f1, f2 = np.zeros_like(x), np.zeros_like(x)
+    e1 = kz.zone_forces_scatter(m.zone_nodes, m.zone_dndx, m.zone_area, m.zone_lam, m.zone_mu,
+                                x, f1)
+    zin = np.zeros((kz.ZONE_IN_ROWS, m.zone_count))
+    zout = np.zeros((kz.ZONE_OUT_ROWS, m.zone_count))
+    kz.zone_soa_static(m.zone_dndx, m.zone_area, m.zone_lam, m.zone_mu, zin)
+    e2 = kz.zone_forces_soa(m.zone_nodes, zin, zout, x, f2)
+    assert np.array_equal(f1, f2) and e1 == e2
+    assert np.abs(f1).max() > 0.0
+
+
 def test_follower_pressure_and_gravity():
     """Pressure on the top of a column on rollers equals the same dead traction; gravity
     gives the weight at the base."""

@@ -41,7 +41,7 @@ MODE_NAMES = {MODE_STICK: "stick", MODE_SLIP: "slip", MODE_OPEN: "open"}
 FAIL_NAMES = {FAIL_NONE: "none", FAIL_TENSION: "tension", FAIL_SHEAR: "shear"}
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def coulomb_update(un, dus, tau, bonded, kn, ks, coh, tanphi, ten, tanr):
     """One step of the Coulomb slip law with tension cutoff at one contact point.
 

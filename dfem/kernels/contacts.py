@@ -73,7 +73,7 @@ EXIT_REACH = 8.0
 COLLINEAR_SIN = 0.02
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _proj(x, y, e, edge_nodes, node_x):
     """(xi, tx, ty, length) of the projection of (x, y) on edge e."""
     p = edge_nodes[e, 0]
@@ -85,7 +85,7 @@ def _proj(x, y, e, edge_nodes, node_x):
     return s, dx / ln, dy / ln, ln
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def track_edge(x, y, e, edge_nodes, edge_next, edge_prev, node_x, bonded):
     """Follow a contact point along its target block: returns (edge, xi, beyond [m]).
 
@@ -122,7 +122,7 @@ def track_edge(x, y, e, edge_nodes, edge_next, edge_prev, node_x, bonded):
     return e, s, beyond, tx, ty, ln
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def vertex_switch(i, x, y, e, s, tx, ty, sides, node_x, edge_nodes, edge_next, edge_prev,
                   node_bwd, node_fwd):
     """At a vertex of the target, pick the edge that faces the node's own boundary.
@@ -168,7 +168,7 @@ def vertex_switch(i, x, y, e, s, tx, ty, sides, node_x, edge_nodes, edge_next, e
     return en
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def exit_switch(x, y, e, s, gap, ln, node_x, edge_nodes, edge_next, edge_prev):
     """Inside a corner of the target, take the edge the node is nearest to leaving by.
 
@@ -195,7 +195,7 @@ def exit_switch(x, y, e, s, gap, ln, node_x, edge_nodes, edge_next, edge_prev):
     return e
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def contact_one(c, node_x, node_v, edge_nodes, edge_next, edge_prev, node_bwd, node_fwd, ci,
                 cp, cs, cm, cside, cfo, dt):
     """Update contact ``c``: geometry, law, force into ``cfo[c]``.
@@ -269,7 +269,7 @@ def contact_one(c, node_x, node_v, edge_nodes, edge_next, edge_prev, node_bwd, n
     return event, diss * lw, lost, i, p, q, s, fx, fy
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def contact_forces_par(n, node_x, node_v, edges, ci, cp, cs, cm, cside, cfo, dt, step,
                        time):
     """All contacts in parallel (each writes only its own rows); returns
@@ -301,7 +301,7 @@ def contact_forces_par(n, node_x, node_v, edges, ci, cp, cs, cm, cside, cfo, dt,
 # prange, so no thread region is opened: a serial run does not pay for an OpenMP launch
 # every step (on this busy 2-core machine a one-thread prange region of the direct shear
 # specimen's 1,300 contacts cost as much as the contacts themselves).
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def contact_forces_ser(n, node_x, node_v, node_fc, edges, ci, cp, cs, cm, cside, cfo, dt, step,
                        time):
     """Serial :func:`contact_forces_par` with the scatter of
@@ -335,7 +335,7 @@ def contact_forces_ser(n, node_x, node_v, node_fc, edges, ci, cp, cs, cm, cside,
     return nt, nsh, w, nl
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def scatter_contact_forces(n, node_fc, edge_nodes, ci, cs, cfo):
     """Serial pass: add ``cfo`` to the contact nodes and minus it, split by xi, to the edge
     end nodes; returns nothing (adds into ``node_fc`` (n, 2) [N/m])."""
@@ -355,7 +355,7 @@ def scatter_contact_forces(n, node_fc, edge_nodes, ci, cs, cfo):
         node_fc[q, 1] -= s * fy
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def contact_energy(n, cp, cs):
     """Elastic energy stored in the contacts [J/m]: sum of (sn^2/kn + tau^2/ks) Lw / 2."""
     e = 0.0
@@ -366,7 +366,7 @@ def contact_energy(n, cp, cs):
     return e
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def max_disp2(node_x, x_ref, bnodes):
     """Largest squared displacement [m^2] of the boundary nodes since the last rebuild."""
     m = 0.0
@@ -380,7 +380,7 @@ def max_disp2(node_x, x_ref, bnodes):
     return m
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def contact_step(node_x, node_v, node_fc, contacts):
     """THE per-step contact call (slot of :func:`dfem.kernels.interactions.interaction_forces`).
 
@@ -861,7 +861,7 @@ def node_stiffness_rows(n, nn, ci, cp, cs, edge_nodes):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def repeat_contact_step(nsteps, node_x, node_v, node_fc, contacts):
     """Call :func:`contact_step` ``nsteps`` times (benchmarks); returns the stored energy
     after the last (as the step loop books it)."""

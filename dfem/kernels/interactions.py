@@ -60,7 +60,7 @@ def spring_forces(node_x, node_fc, spring_a, spring_b, spring_k, spring_rest, sp
     return energy
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def interaction_forces(node_x, node_v, node_fc, springs, contacts):
     """All node-to-node interactions of one step; returns the springs' stored energy
     [J/m] (the contacts' is :func:`dfem.kernels.contacts.contact_stored` of the same

@@ -25,7 +25,7 @@ from numba import njit, prange
 
 from dfem.kernels.contacts import contact_stored, contacts_pending
 from dfem.kernels.interactions import interaction_forces, pressure_forces
-from dfem.kernels.zones import zone_force_one, zone_forces_scatter
+from dfem.kernels.zones import zone_force_one, zone_forces_soa
 
 #: columns of the servo table (bodies_update)
 SERVO_COLUMNS = 8
@@ -60,7 +60,7 @@ STATUS_RUNAWAY = 2
 STATUS_CONTACTS = 3  # the contact layer needs Python (broad-phase rebuild): call again
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def dof_update(m, v, f_all, mode, v_pres, dt, dkind, alpha, cvisc):
     """One degree of freedom: returns (v_new, f_damp, f_react) [m/s, N/m, N/m].
 
@@ -88,7 +88,7 @@ def dof_update(m, v, f_all, mode, v_pres, dt, dkind, alpha, cvisc):
     return v + dt * f_all / m, 0.0, 0.0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def dof_books(v, vn, dt, f_load, f_con, f_damp, f_react):
     """One DOF's work increments: (ext, contact, damping dissipated, reaction) over the full
     step with the centred velocity, then the same over the step's second half
@@ -99,7 +99,7 @@ def dof_books(v, vn, dt, f_load, f_con, f_damp, f_react):
             f_load * h, f_con * h, -f_damp * h, f_react * h)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def node_update_one(i, fzx, fzy, dt, node_x, node_v, node_fc, node_fl, node_fe, node_mass,
                     node_mode, node_vpres, dkind, alpha, cvisc, use_fc, use_fl):
     """Update deformable node ``i`` given its zone force (fzx, fzy) [N/m].
@@ -148,10 +148,10 @@ def node_update_one(i, fzx, fzy, dt, node_x, node_v, node_fc, node_fl, node_fe, 
             bx[4] + by[4], bx[5] + by[5], bx[6] + by[6], bx[7] + by[7])
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def zones_and_nodes_par(zones, nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, acc):
     """Parallel step part over zones then nodes (gather through the node-zone CSR)."""
-    zone_nodes, zone_dndx, zone_area, zone_lam, zone_mu, nz_ptr, nz_idx, zone_f = zones
+    zone_nodes, zone_dndx, zone_area, zone_lam, zone_mu, nz_ptr, nz_idx, zone_f = zones[:8]
     node_x, node_v, node_f, node_fc, node_fl, node_fe, node_mass, node_mode, node_vpres = nodes
     es = 0.0
     for e in prange(zone_nodes.shape[0]):
@@ -205,7 +205,7 @@ def zones_and_nodes_par(zones, nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, a
 # this serial node loop 5x faster (27 vs 60 ns per zone-cycle at 1e5 zones, measured with
 # benchmarks/bench_zones.py); there is no prange and no array expression, so no thread
 # region is opened (numba warns "no transformation for parallel execution": expected).
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def nodes_ser(nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, last, acc):
     """Serial node update of all deformable nodes from the zone forces in ``node_f``.
 
@@ -247,21 +247,23 @@ def nodes_ser(nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, last, acc):
     _store(acc, keh, ke, fun, fref, n_def, w0, w1, w2, w3, w4, w5, w6, w7)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def zones_and_nodes_ser(zones, nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, acc,
                         last=True):
     """Serial step part: zone forces scattered into ``node_f``, then the node update.
 
     Two separate compiled loops: the node loop in the same function as the zone call ran
     ~15 % slower on the direct shear specimen (benchmarks/bench_cycle.py)."""
-    zone_nodes, zone_dndx, zone_area, zone_lam, zone_mu, nz_ptr, nz_idx, zone_f = zones
-    node_x, node_v, node_f, node_fc, node_fl, node_fe, node_mass, node_mode, node_vpres = nodes
-    acc[E_STRAIN] = zone_forces_scatter(zone_nodes, zone_dndx, zone_area, zone_lam, zone_mu,
-                                        node_x, node_f, last)
+    zone_nodes = zones[0]
+    zone_in = zones[8]
+    zone_out = zones[9]
+    node_x = nodes[0]
+    node_f = nodes[2]
+    acc[E_STRAIN] = zone_forces_soa(zone_nodes, zone_in, zone_out, node_x, node_f, last)
     nodes_ser(nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, last, acc)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _store(acc, keh, ke, fun, fref, n_def, w0, w1, w2, w3, w4, w5, w6, w7):
     """Book one step of the deformable nodes (works in :func:`dof_books` order)."""
     acc[E_KIN_HALF] = keh
@@ -279,7 +281,7 @@ def _store(acc, keh, ke, fun, fref, n_def, w0, w1, w2, w3, w4, w5, w6, w7):
     acc[F_MEAN] = fref / max(1, 2 * n_def)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def bodies_update(bodies, node_x, node_v, node_fc, node_fl, node_fe, dt, dkind, alpha, cvisc,
                   acc):
     """Rigid bodies: reduce slaved-node forces, integrate (x, y, theta), place slaved nodes.
@@ -371,7 +373,7 @@ def bodies_update(bodies, node_x, node_v, node_fc, node_fl, node_fe, dt, dkind, 
     acc[E_IN_ABS] += abs(w[0]) + abs(w[1]) + abs(w[3])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def place_slaves(body_q, body_v, body_node_ptr, slave_r, node_x, node_v):
     """Slaved node positions and velocities from the body poses: the same formulas as the
     end of :func:`bodies_update` (so re-placing nodes it placed changes nothing)."""
@@ -390,7 +392,7 @@ def place_slaves(body_q, body_v, body_node_ptr, slave_r, node_x, node_v):
             node_v[i, 1] = body_v[b, 1] + om * rx
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def run_steps(nsteps, dt, parallel, zones, nodes, bodies, springs, contacts, loads, damping,
               acc, e_in0, guard_factor):
     """Advance ``nsteps`` steps of size ``dt`` [s]; returns (steps_done, status).
@@ -398,7 +400,9 @@ def run_steps(nsteps, dt, parallel, zones, nodes, bodies, springs, contacts, loa
     Parameters
     ----------
     zones : (zone_nodes, zone_dndx, zone_area, zone_lam, zone_mu, node_zone_ptr,
-        node_zone_idx, zone_f)
+        node_zone_idx, zone_f, zone_in, zone_out); the last two are the row arrays of
+        :func:`dfem.kernels.zones.zone_forces_soa` (the serial path), ``zone_in`` with the
+        fixed rows filled from the four zone arrays before it.
     nodes : (node_x, node_v, node_f, node_fc, node_fl, node_fe, node_mass, node_mode,
         node_vpres); ``node_x``/``node_v``/forces cover all nodes (deformable then slaved),
         ``node_mass``/``node_mode``/``node_vpres`` the deformable nodes only.

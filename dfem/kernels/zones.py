@@ -13,6 +13,18 @@ Two drivers share the per-zone body :func:`zone_force_one`:
 * :func:`zone_forces_par` (``prange``) writes per-zone forces into ``zone_f``; the node
   update then gathers them race-free through the node-to-zone CSR (``node_zone_ptr``,
   ``node_zone_idx``), see :mod:`dfem.kernels.step`.
+
+The serial step loop uses :func:`zone_forces_soa`, the same arithmetic in three passes
+(gather the node coordinates into zone-major rows, compute every zone from contiguous rows,
+scatter in zone order), so that LLVM turns the middle pass into AVX2 code: 1.6x faster on
+the direct shear specimen and bit-identical to :func:`zone_forces_scatter` (the same IEEE
+operations in the same order per zone, the same summation order per node; see
+``tests/test_mechanics_inputs.py``). Two things keep the middle pass vectorisable: every row
+is one of two 2D arrays (LLVM checks aliasing between them at run time, not between twenty
+separate arrays), and ``error_model="numpy"``, without which numba tests each float
+division for zero and raises, a branch that stops vectorisation (r = |p + iq| is zero only
+for a zone turned inside out by 180 degrees; the step's guard then stops on the non-finite
+energy).
 """
 
 from __future__ import annotations
@@ -134,3 +146,110 @@ def gather_zone_forces(node_zone_ptr, node_zone_idx, zone_f, node_f):
             fy += zf[k, 1]
         node_f[i, 0] = fx
         node_f[i, 1] = fy
+
+
+#: rows of the ``zone_in`` array of :func:`zone_forces_soa`: 0-5 node coordinates (xa, ya,
+#: xb, yb, xc, yc), written every call; 6-11 ``zone_dndx``, 12 area, 13 lambda, 14 mu,
+#: filled by :func:`zone_soa_static`
+ZONE_IN_ROWS = 15
+#: rows of ``zone_out``: the six nodal forces then the strain energy
+ZONE_OUT_ROWS = 7
+
+
+def zone_soa_static(zone_dndx, zone_area, zone_lam, zone_mu, zone_in):
+    """Copy the zones' fixed data into rows 6-14 of ``zone_in`` (15, m)."""
+    zone_in[6:12] = np.asarray(zone_dndx).T
+    zone_in[12] = zone_area
+    zone_in[13] = zone_lam
+    zone_in[14] = zone_mu
+
+
+@njit(cache=True, error_model="numpy")
+def _zone_rows(zin, zout):
+    """The middle pass of :func:`zone_forces_soa`: every zone from its row entries (the
+    arithmetic of :func:`zone_force_one`, operation for operation)."""
+    for e in range(zin.shape[1]):
+        xa = zin[0, e]
+        ya = zin[1, e]
+        xb = zin[2, e]
+        yb = zin[3, e]
+        xc = zin[4, e]
+        yc = zin[5, e]
+        g0x = zin[6, e]
+        g0y = zin[7, e]
+        g1x = zin[8, e]
+        g1y = zin[9, e]
+        g2x = zin[10, e]
+        g2y = zin[11, e]
+        f00 = xa * g0x + xb * g1x + xc * g2x
+        f01 = xa * g0y + xb * g1y + xc * g2y
+        f10 = ya * g0x + yb * g1x + yc * g2x
+        f11 = ya * g0y + yb * g1y + yc * g2y
+        p = f00 + f11
+        q = f10 - f01
+        r = np.sqrt(p * p + q * q)
+        cs = p / r
+        sn = q / r
+        u00 = cs * f00 + sn * f10
+        u11 = -sn * f01 + cs * f11
+        u01 = 0.5 * ((cs * f01 + sn * f11) + (-sn * f00 + cs * f10))
+        exx = u00 - 1.0
+        eyy = u11 - 1.0
+        lam = zin[13, e]
+        mu = zin[14, e]
+        tr = lam * (exx + eyy)
+        sxx = tr + 2.0 * mu * exx
+        syy = tr + 2.0 * mu * eyy
+        sxy = 2.0 * mu * u01
+        area = zin[12, e]
+        p00 = area * (cs * sxx - sn * sxy)
+        p01 = area * (cs * sxy - sn * syy)
+        p10 = area * (sn * sxx + cs * sxy)
+        p11 = area * (sn * sxy + cs * syy)
+        zout[0, e] = -(p00 * g0x + p01 * g0y)
+        zout[1, e] = -(p10 * g0x + p11 * g0y)
+        zout[2, e] = -(p00 * g1x + p01 * g1y)
+        zout[3, e] = -(p10 * g1x + p11 * g1y)
+        zout[4, e] = -(p00 * g2x + p01 * g2y)
+        zout[5, e] = -(p10 * g2x + p11 * g2y)
+        zout[6, e] = 0.5 * area * (sxx * exx + syy * eyy + 2.0 * sxy * u01)
+
+
+@njit(cache=True)
+def zone_forces_soa(zone_nodes, zone_in, zone_out, node_x, node_f, want_energy=True):
+    """Serial, vectorised: the result of :func:`zone_forces_scatter` to the bit.
+
+    ``zone_in`` (15, m) holds the zones' fixed data in rows 6-14 (:func:`zone_soa_static`);
+    rows 0-5 and ``zone_out`` (7, m) are scratch. Zeroes ``node_f`` and adds every zone's
+    forces in zone order; returns the strain energy [J/m] (0.0 with ``want_energy`` False).
+    """
+    m = zone_nodes.shape[0]
+    for e in range(m):
+        a = zone_nodes[e, 0]
+        b = zone_nodes[e, 1]
+        c = zone_nodes[e, 2]
+        zone_in[0, e] = node_x[a, 0]
+        zone_in[1, e] = node_x[a, 1]
+        zone_in[2, e] = node_x[b, 0]
+        zone_in[3, e] = node_x[b, 1]
+        zone_in[4, e] = node_x[c, 0]
+        zone_in[5, e] = node_x[c, 1]
+    _zone_rows(zone_in, zone_out)
+    for i in range(node_f.shape[0]):
+        node_f[i, 0] = 0.0
+        node_f[i, 1] = 0.0
+    for e in range(m):
+        a = zone_nodes[e, 0]
+        b = zone_nodes[e, 1]
+        c = zone_nodes[e, 2]
+        node_f[a, 0] += zone_out[0, e]
+        node_f[a, 1] += zone_out[1, e]
+        node_f[b, 0] += zone_out[2, e]
+        node_f[b, 1] += zone_out[3, e]
+        node_f[c, 0] += zone_out[4, e]
+        node_f[c, 1] += zone_out[5, e]
+    energy = 0.0
+    if want_energy:
+        for e in range(m):
+            energy += zone_out[6, e]
+    return energy
