@@ -141,9 +141,9 @@ def main():
     m = lab.model
     nz = m.zone_count
     parts = Parts(lab.solver, lab.state, lab.contacts)
-    names = ("zones", "nodes", "bodies", "contacts", "cycle", "bare")
+    names = ("zones", "nodes", "bodies", "contacts", "cycle", "bare", "bare_vec")
     fns = {"zones": parts.zones, "nodes": parts.nodes, "bodies": parts.bodies,
-           "contacts": parts.contact, "bare": parts.bare,
+           "contacts": parts.contact, "bare": parts.bare, "bare_vec": parts.bare_vec,
            "cycle": lambda n: (lambda t, k: t * n / k)(*parts.cycle(n))}
     for f in fns.values():  # compile / warm
         f(3)
@@ -155,12 +155,17 @@ def main():
         hist = HistoryWriter(Path(tmp) / "history.csv", lab.columns)
         frames = FrameWriter(tmp, every=lab.scene.output.vtu_every)
         segment(lab, 200, hist, frames)
+        rounds = []  # per round: bare kernels and all-in segment taken back to back
         for r in range(ROUNDS):
+            this = {}
             for k in names:
-                best[k] = min(best[k], fns[k](PART_STEPS) / PART_STEPS)
+                this[k] = fns[k](PART_STEPS) / PART_STEPS
+                best[k] = min(best[k], this[k])
             best_det = min(best_det, parts.detection())
             allin.append(segment(lab, SEGMENT_STEPS, hist, frames))
             g = allin[-1]
+            this["all_in"] = (g["loop"] + g["history"]) / g["steps"]
+            rounds.append(this)
             print(f"round {r}: " + ", ".join(f"{k} {1e6 * best[k]:.1f}" for k in names)
                   + f" us; all-in {1e6 * g['total'] / g['steps']:.1f} us", flush=True)
         hist.close()
@@ -185,6 +190,14 @@ def main():
         "history": seg["history"] / steps_seg, "frames": t_frames,
     }
     split["rest"] = t_all - sum(split.values())
+    # the reference is the faster of the two bare kernels: the scalar one of bench_zones.py
+    # and the vectorised one (dfem's zone pass, branch-free node update), since 2026-12-21
+    # faster than the scalar one; "what this machine can do at best" (issue 8, item 4)
+    bare_best = min(best["bare"], best["bare_vec"])
+    # the host's speed drifts over minutes (2026-12-21: 1.7x between two quarter-hours), so
+    # the best part and the best segment may come from different moments; the ratio of
+    # each round (its segment against the bare kernels timed just before it) does not
+    per_round = [g["all_in"] / min(g["bare"], g["bare_vec"]) for g in rounds]
     res = {
         "command": ".venv/bin/python benchmarks/bench_cycle.py" + (" --quick" if QUICK else ""),
         "date": time.strftime("%Y-%m-%d %H:%M"),
@@ -203,15 +216,20 @@ def main():
         "history_row_us": 1e6 * t_row, "frame_ms": 1e3 * t_frame,
         "all_in_us_per_cycle": 1e6 * t_acc,
         "all_in_ns_per_zone_cycle": 1e9 * t_acc / nz,
-        "bare_ns_per_zone_cycle": 1e9 * best["bare"] / nz,
-        "all_in_over_bare": t_acc / best["bare"],
+        "bare_ns_per_zone_cycle": 1e9 * bare_best / nz,
+        "bare_scalar_ns_per_zone_cycle": 1e9 * best["bare"] / nz,
+        "bare_vec_ns_per_zone_cycle": 1e9 * best["bare_vec"] / nz,
+        "all_in_over_bare": t_acc / bare_best,
+        "all_in_over_bare_scalar": t_acc / best["bare"],
+        "all_in_over_bare_per_round": per_round,
+        "all_in_over_bare_round_median": float(np.median(per_round)),
         "with_frames_us_per_cycle": 1e6 * t_all,
         "with_frames_ns_per_zone_cycle": 1e9 * t_all / nz,
-        "with_frames_over_bare": t_all / best["bare"],
+        "with_frames_over_bare": t_all / bare_best,
         "loop_us_per_cycle": 1e6 * t_loop,
         "loop_ns_per_zone_cycle": 1e9 * t_loop / nz,
-        "loop_over_bare": t_loop / best["bare"],
-        "cycle_over_bare": best["cycle"] / best["bare"],
+        "loop_over_bare": t_loop / bare_best,
+        "cycle_over_bare": best["cycle"] / bare_best,
         "split_us_per_cycle": {k: 1e6 * v for k, v in split.items()},
         "split_share": {k: v / t_all for k, v in split.items()},
         "parallel_min_zones": solver_mod.PARALLEL_MIN_ZONES,
@@ -220,10 +238,10 @@ def main():
                                           "split_share")}, indent=1), flush=True)
     if not QUICK:
         res["threads"] = threads_compare()
-        bare0 = parts.bare(PART_STEPS) / PART_STEPS
+        bare0 = min(parts.bare(PART_STEPS), parts.bare_vec(PART_STEPS)) / PART_STEPS
         run, wall, det_s, nreb = full_run(1)
-        bare1 = parts.bare(PART_STEPS) / PART_STEPS
-        bare = min(bare0, bare1, best["bare"])
+        bare1 = min(parts.bare(PART_STEPS), parts.bare_vec(PART_STEPS)) / PART_STEPS
+        bare = min(bare0, bare1, bare_best)
         res["full_run"] = {
             "cycles": run["cycles"], "wall_s": wall, "loop_wall_time_s": run["wall_time_s"],
             "setup_s": run["setup_time_s"], "detection_s": det_s, "rebuilds": nreb,
@@ -325,7 +343,19 @@ def write_table(res: dict) -> None:
               f"segment against best bare run): zones, contacts, detection, servo and history "
               f"rows as `dfem run` runs them cost **{res['all_in_ns_per_zone_cycle']:.1f} ns "
               f"per zone-cycle** against {res['bare_ns_per_zone_cycle']:.1f} ns for the bare "
-              f"kernel: **{res['all_in_over_bare']:.2f}x** (target at most 2.5x). With the VTU "
+              f"kernel: **{res['all_in_over_bare']:.2f}x** (target at most 2.5x)"
+              + (f"; the bare kernel is the faster of the vectorised one "
+                 f"({res['bare_vec_ns_per_zone_cycle']:.1f} ns) and the scalar one of "
+                 f"`bench_zones.py` ({res['bare_scalar_ns_per_zone_cycle']:.1f} ns; all in "
+                 f"{res['all_in_over_bare_scalar']:.2f}x that one)"
+                 if "bare_vec_ns_per_zone_cycle" in res else "")
+              + (f". Round by round (each all-in segment against the bare kernels timed just "
+                 f"before it, which a drift of the host's speed does not split): median "
+                 f"{res['all_in_over_bare_round_median']:.2f}x, range "
+                 f"{min(res['all_in_over_bare_per_round']):.2f}-"
+                 f"{max(res['all_in_over_bare_per_round']):.2f}x"
+                 if "all_in_over_bare_per_round" in res else "")
+              + ". With the VTU "
               f"frames as well {res['with_frames_ns_per_zone_cycle']:.1f} ns = "
               f"{res['with_frames_over_bare']:.2f}x; the `run_with_contacts` chunks alone (what "
               f"`result.json` books as `wall_time_s`) {res['loop_ns_per_zone_cycle']:.1f} ns = "

@@ -5,8 +5,8 @@ import it. Every part is called ``n`` times inside one compiled loop (no Python 
 steps), on COPIES of the state and contact arrays of a model, so each part sees the same
 state as the whole cycle and nothing it does leaks into the next measurement:
 
-* ``zones``: corotational zone forces scattered into the nodes
-  (:func:`dfem.kernels.zones.zone_forces_scatter`);
+* ``zones``: corotational zone forces scattered into the nodes, by the kernel the serial
+  step uses (:func:`dfem.kernels.zones.zone_forces_soa`);
 * ``nodes``: the deformable node update (forces, local damping, velocity and position,
   energy books: :func:`dfem.kernels.step.nodes_ser`);
 * ``bodies``: rigid bodies and their slaved nodes (:func:`dfem.kernels.step.bodies_update`);
@@ -15,7 +15,11 @@ state as the whole cycle and nothing it does leaks into the next measurement:
 * ``cycle``: :func:`dfem.kernels.step.run_steps`, the whole step as the solver runs it;
 * ``detection``: one broad-phase rebuild (:func:`dfem.kernels.contacts.detect` on copies);
 * ``bare``: the bare kernel of ``bench_zones.py`` (zone forces + node update + local
-  damping, nothing else) on the model's own zones.
+  damping, nothing else) on the model's own zones;
+* ``bare_vec``: the same work written for AVX2 (:func:`bare_kernel_vec`): dfem's
+  vectorised zone pass and a branch-free node update. Since dfem's own zone pass became
+  vectorised (2026-12-21) the scalar bare kernel is no longer the best this machine can
+  do, so the all-in ratio of ``bench_cycle.py`` is taken against the faster of the two.
 """
 
 from __future__ import annotations
@@ -29,18 +33,18 @@ from numba import njit
 import dfem.solver  # noqa: F401  (import order: dfem.kernels.contacts needs it first)
 from dfem.kernels import contacts as kc
 from dfem.kernels import step as ks
-from dfem.kernels.zones import zone_forces_scatter
+from dfem.kernels import zones as kz
+from dfem.kernels.zones import _zone_rows, zone_forces_soa
 
 #: contact arrays the kernel writes (indices into Contacts.kernel_args())
 MUTABLE_CONTACT = (0, 1, 2, 3, 4, 5, 11, 13, 14)
 
 
 @njit(cache=True)
-def rep_zones(n, zone_nodes, zone_dndx, zone_area, zone_lam, zone_mu, node_x, node_f):
+def rep_zones(n, zone_nodes, zone_in, zone_out, node_x, node_f):
     e = 0.0
     for _ in range(n):
-        e = zone_forces_scatter(zone_nodes, zone_dndx, zone_area, zone_lam, zone_mu, node_x,
-                                node_f)
+        e = zone_forces_soa(zone_nodes, zone_in, zone_out, node_x, node_f)
     return e
 
 
@@ -98,6 +102,63 @@ def bare_kernel(nsteps, dt, tri, dndx, area, lam, mu, mass, x, v, f, fixed, alph
                 x[i, d] += dt * v[i, d]
 
 
+@njit(cache=True, error_model="numpy")
+def _bare_nodes(dt, mass, free, x, v, f, alpha):
+    """Node update of :func:`bare_kernel_vec`: x, y as one flat loop, no branches (a
+    ``free`` factor of 0 or 1 per DOF instead of skipping fixed nodes), so that it
+    vectorises."""
+    xf = x.reshape(-1)
+    vf = v.reshape(-1)
+    ff = f.reshape(-1)
+    for k in range(xf.shape[0]):
+        fk = ff[k]
+        vk = vf[k]
+        sg = (vk > 0.0) * 1.0 - (vk < 0.0) * 1.0
+        vk = vk + free[k] * (dt * (fk - alpha * abs(fk) * sg) / mass[k >> 1])
+        vf[k] = vk
+        xf[k] += dt * vk
+
+
+@njit(cache=True)
+def bare_kernel_vec(nsteps, dt, tri, zin, zout, mass, x, v, f, free, alpha):
+    """The bare kernel at its best on this machine (AVX2): the zone pass of dfem's serial
+    step (gather the coordinates into zone rows, :func:`dfem.kernels.zones._zone_rows`,
+    scatter), then a branch-free node update with local damping. Nothing else: no
+    energies, contacts, bodies or prescribed velocities. ``zin`` holds the zones' fixed
+    rows (:func:`dfem.kernels.zones.zone_soa_static`)."""
+    for _ in range(nsteps):
+        for e in range(tri.shape[0]):
+            a, b, c = tri[e, 0], tri[e, 1], tri[e, 2]
+            zin[0, e] = x[a, 0]
+            zin[1, e] = x[a, 1]
+            zin[2, e] = x[b, 0]
+            zin[3, e] = x[b, 1]
+            zin[4, e] = x[c, 0]
+            zin[5, e] = x[c, 1]
+        _zone_rows(zin, zout)
+        f[:] = 0.0
+        for e in range(tri.shape[0]):
+            a, b, c = tri[e, 0], tri[e, 1], tri[e, 2]
+            f[a, 0] += zout[0, e]
+            f[a, 1] += zout[1, e]
+            f[b, 0] += zout[2, e]
+            f[b, 1] += zout[3, e]
+            f[c, 0] += zout[4, e]
+            f[c, 1] += zout[5, e]
+        _bare_nodes(dt, mass, free, x, v, f, alpha)
+
+
+def bare_vec_args(zone_nodes, zone_dndx, zone_area, zone_lam, zone_mu, fixed):
+    """(tri, zin, zout, free) for :func:`bare_kernel_vec` from a model's zone arrays and a
+    per-node fixed flag."""
+    m = zone_nodes.shape[0]
+    zin = np.zeros((kz.ZONE_IN_ROWS, m))
+    zout = np.zeros((kz.ZONE_OUT_ROWS, m))
+    kz.zone_soa_static(zone_dndx, zone_area, zone_lam, zone_mu, zin)
+    free = np.repeat(np.where(np.asarray(fixed), 0.0, 1.0), 2)
+    return np.ascontiguousarray(zone_nodes), zin, zout, free
+
+
 def _copy_args(solver, state, contacts):
     """Solver kernel arguments on copies of the state and of the mutable contact arrays."""
     st = state.copy()
@@ -128,7 +189,7 @@ class Parts:
         z = args[0]
         f = np.zeros_like(st.node_x)
         t0 = time.perf_counter()
-        rep_zones(n, z[0], z[1], z[2], z[3], z[4], st.node_x, f)
+        rep_zones(n, z[0], z[8], z[9], st.node_x, f)
         return time.perf_counter() - t0
 
     def nodes(self, n):
@@ -196,6 +257,20 @@ class Parts:
         bare_kernel(n, self.solver.dt, np.asarray(m.zone_nodes), np.asarray(m.zone_dndx),
                     np.asarray(m.zone_area), np.asarray(m.zone_lam), np.asarray(m.zone_mu),
                     np.asarray(self.solver.node_mass), x, v, f, fixed, 0.8)
+        return time.perf_counter() - t0
+
+    def bare_vec(self, n):
+        m = self.model
+        nd = m.deformable_node_count
+        x = np.array(self.state.node_x[:nd])
+        v = np.array(self.state.node_v[:nd])
+        f = np.zeros_like(x)
+        fixed = np.asarray(np.all(m.node_mode != 0, axis=1))
+        tri, zin, zout, free = bare_vec_args(m.zone_nodes, m.zone_dndx, m.zone_area,
+                                             m.zone_lam, m.zone_mu, fixed)
+        t0 = time.perf_counter()
+        bare_kernel_vec(n, self.solver.dt, tri, zin, zout, np.asarray(self.solver.node_mass),
+                        x, v, f, free, 0.8)
         return time.perf_counter() - t0
 
 
