@@ -24,11 +24,13 @@ class MeshedScene:
     def summary(self) -> dict:
         """The ``summary.json`` keys of the scene contract, plus quality and timings."""
         from dfem import __version__
+        from dfem.environment import environment
         from dfem.mesh import interface_counts, quality
 
         q = quality(self.mesh)
         return {
             "dfem_version": __version__,
+            "environment": environment(),  # libraries and machine (dfem.environment)
             "title": self.scene.title,
             "blocks": self.mesh.block_count,
             "zones": self.mesh.zone_count,

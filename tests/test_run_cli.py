@@ -63,6 +63,11 @@ def test_direct_shear_run_folder(tmp_path):
     ):
         assert k in res, k
     assert set(res["cracks"]) >= {"tension", "shear"}
+    env = res["environment"]  # what the run ran on: libraries and machine
+    assert set(env) == {"python", "platform", "cpu", "packages"}
+    import numpy
+
+    assert env["packages"]["numpy"] == numpy.__version__ and env["packages"]["gmsh"]
     with open(tmp_path / "history.csv") as fh:
         rows = list(csv.DictReader(fh))
     for k in (

@@ -82,12 +82,15 @@ class LabTest:
 
     def summary_head(self) -> dict:
         from dfem import __version__
+        from dfem.environment import environment
         from dfem.scene import scene_fingerprint
 
         return {
             "dfem_version": __version__,
             # the input that ran (sweeps' --reuse compares it): dfem.scene.scene_fingerprint
             "scene_sha256": scene_fingerprint(self.scene),
+            # the libraries and machine it ran on (dfem.environment: why)
+            "environment": environment(),
             "title": self.scene.title,
             "test": self.scene.test.kind,
             "blocks": self.meshed.mesh.block_count,
