@@ -8,7 +8,7 @@ state as the whole cycle and nothing it does leaks into the next measurement:
 * ``zones``: corotational zone forces scattered into the nodes, by the kernel the serial
   step uses (:func:`dfem.kernels.zones.zone_forces_soa`);
 * ``nodes``: the deformable node update (forces, local damping, velocity and position,
-  energy books: :func:`dfem.kernels.step.nodes_ser`);
+  energy books), by the kernel the serial step uses (:func:`dfem.kernels.step.nodes_vec`);
 * ``bodies``: rigid bodies and their slaved nodes (:func:`dfem.kernels.step.bodies_update`);
 * ``contacts``: the per-step contact kernel (:func:`dfem.kernels.contacts.contact_step`:
   update, law, scatter, rebuild check);
@@ -51,7 +51,7 @@ def rep_zones(n, zone_nodes, zone_in, zone_out, node_x, node_f):
 @njit(cache=True)
 def rep_nodes(n, nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, acc):
     for k in range(n):
-        ks.nodes_ser(nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, k == n - 1, acc)
+        ks.nodes_vec(nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, k == n - 1, acc)
 
 
 @njit(cache=True)

@@ -334,8 +334,14 @@ class Solver:
         n = m.node_count
         if not hasattr(self, "_work") or self._work[0].shape[0] != n:
             self._work = (np.zeros((n, 2)), np.zeros((n, 2)))
+        nd = m.deformable_node_count
+        if not hasattr(self, "_node_rows") or self._node_rows.shape[1] != 2 * nd:
+            self._node_rows = np.zeros((5, 2 * nd))  # scratch of the vectorised node pass
+        # the mass of each deformable DOF (x, y side by side), from node_mass as it is now
+        mass2 = np.repeat(np.asarray(self.node_mass, dtype=float), 2)
         nodes = (state.node_x, state.node_v, state.node_f, self._work[0], self._work[1],
-                 m.node_fe, _ro(self.node_mass), m.node_mode, m.node_vpres)
+                 m.node_fe, _ro(self.node_mass), m.node_mode, m.node_vpres, self._node_rows,
+                 mass2)
         bodies = (state.body_q, state.body_v, state.body_f, m.body_mass, m.body_inertia,
                   m.body_fe, m.body_mode, m.body_vpres, self._servo, m.body_node_ptr,
                   m.slave_r)

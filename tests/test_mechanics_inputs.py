@@ -183,6 +183,32 @@ def test_vectorised_zone_kernel_is_bit_identical():
     assert np.abs(f1).max() > 0.0
 
 
+def test_vectorised_node_pass_is_bit_identical():
+    """The node update of a contact step with local damping (flat vectorised pass, then the
+    books summed in node order) gives nodes_ser's positions, velocities and energy books to
+    the bit, free and prescribed DOFs alike. Exact equality, no tolerance."""
+    from dfem.kernels import step as ks
+    from dfem.solver import Solver
+
+    m = _block_model()
+    sv = Solver(m, damping="local", damping_coefficient=0.8)
+    v0 = np.random.default_rng(2).standard_normal(m.state().node_v.shape)
+    out = []
+    for fn in (ks.nodes_ser, ks.nodes_vec):
+        st = m.state()
+        st.node_v[:] = v0
+        nodes = list(sv._kernel_args(st)[1])
+        nodes[2][:] = 1e3 * np.random.default_rng(3).standard_normal(nodes[2].shape)
+        nodes[3][:] = 1e3 * np.random.default_rng(4).standard_normal(nodes[3].shape)
+        acc = np.zeros(ks.ENERGY_SIZE)
+        fn(tuple(nodes), sv.dt, ks.DAMP_LOCAL, 0.8, 0.0, True, False, False, acc)
+        out.append((np.array(st.node_x), np.array(st.node_v), acc, np.array(nodes[3])))
+    (x1, v1, a1, fc1), (x2, v2, a2, fc2) = out
+    assert (m.node_mode != 0).any() and (m.node_mode == 0).any()  # both kinds of DOF
+    assert np.array_equal(x1, x2) and np.array_equal(v1, v2) and np.array_equal(fc1, fc2)
+    assert np.array_equal(a1, a2) and a1[ks.W_DAMP] != 0.0
+
+
 def test_follower_pressure_and_gravity():
     """Pressure on the top of a column on rollers equals the same dead traction; gravity
     gives the weight at the base."""

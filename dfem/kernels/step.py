@@ -152,7 +152,7 @@ def node_update_one(i, fzx, fzy, dt, node_x, node_v, node_fc, node_fl, node_fe, 
 def zones_and_nodes_par(zones, nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, acc):
     """Parallel step part over zones then nodes (gather through the node-zone CSR)."""
     zone_nodes, zone_dndx, zone_area, zone_lam, zone_mu, nz_ptr, nz_idx, zone_f = zones[:8]
-    node_x, node_v, node_f, node_fc, node_fl, node_fe, node_mass, node_mode, node_vpres = nodes
+    node_x, node_v, node_f, node_fc, node_fl, node_fe, node_mass, node_mode, node_vpres = nodes[:9]
     es = 0.0
     for e in prange(zone_nodes.shape[0]):
         r = zone_force_one(e, zone_nodes, zone_dndx, zone_area, zone_lam, zone_mu, node_x)
@@ -213,7 +213,7 @@ def nodes_ser(nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, last, acc):
     ``F_MEAN``) only serve after the LAST step of a call (each step overwrites them): with
     ``last`` False they are not summed (their stored values are then stale until a step
     with ``last``). Works, kinetic energies and the guard's books are summed every step."""
-    node_x, node_v, node_f, node_fc, node_fl, node_fe, node_mass, node_mode, node_vpres = nodes
+    node_x, node_v, node_f, node_fc, node_fl, node_fe, node_mass, node_mode, node_vpres = nodes[:9]
     n_def = node_mass.shape[0]
     keh = 0.0
     ke = 0.0
@@ -247,6 +247,98 @@ def nodes_ser(nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, last, acc):
     _store(acc, keh, ke, fun, fref, n_def, w0, w1, w2, w3, w4, w5, w6, w7)
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def dof_update_select(m, v, f_all, mode, v_pres, dt, alpha):
+    """:func:`dof_update` with local damping, written without an early return: the free
+    and the prescribed results are both formed and one is selected, so that a loop of it
+    vectorises. The same operations as :func:`dof_update` on either path, so the same
+    values."""
+    s = 0.0
+    rel = v - v_pres
+    if rel > 0.0:
+        s = 1.0
+    elif rel < 0.0:
+        s = -1.0
+    fd = -alpha * abs(f_all) * s
+    vf = v + dt * (f_all + fd) / m
+    fr = m * (v_pres - v) / dt - f_all
+    if mode != 0:
+        return v_pres, 0.0, fr
+    return vf, fd, 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def _nodes_flat(nodes, dt, alpha):
+    """Pass 1 of :func:`nodes_vec`: every deformable DOF as one flat loop (x and y of a
+    node side by side), its velocity and position updated and its terms of the kinetic
+    energy and work books written to ``rows`` (5, 2 n): v(t-dt/2) v(t+dt/2) and the four
+    work increments of :func:`dof_books`. Flat, with a per-DOF mass (``node_mass2``) and no
+    reduction, so that LLVM vectorises it (an index ``k >> 1`` into a per-node mass, or a
+    loop over nodes with an inner one over x and y, keeps it scalar)."""
+    node_x = nodes[0].reshape(-1)
+    node_v = nodes[1].reshape(-1)
+    node_f = nodes[2].reshape(-1)
+    node_fc = nodes[3].reshape(-1)
+    node_fe = nodes[5].reshape(-1)
+    node_mode = nodes[7].reshape(-1)
+    node_vpres = nodes[8].reshape(-1)
+    rows = nodes[9]
+    mass2 = nodes[10]
+    for k in range(mass2.shape[0]):
+        m = mass2[k]
+        fl = node_fe[k]
+        fc = node_fc[k]
+        node_fc[k] = 0.0
+        fa = node_f[k] + fc + fl
+        v = node_v[k]
+        vn, fd, fr = dof_update_select(m, v, fa, node_mode[k], node_vpres[k], dt, alpha)
+        b = dof_books(v, vn, dt, fl, fc, fd, fr)
+        node_v[k] = vn
+        node_x[k] += dt * vn
+        rows[0, k] = v * vn
+        rows[1, k] = b[0]
+        rows[2, k] = b[1]
+        rows[3, k] = b[2]
+        rows[4, k] = b[3]
+
+
+@njit(cache=True, error_model="numpy")
+def nodes_vec(nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, last, acc):
+    """:func:`nodes_ser`, to the bit, in two passes where it can: the vectorised flat DOF
+    update (:func:`_nodes_flat`), then the books summed in node order with the same
+    operations as :func:`node_update_one` (so the same sums). That form covers the steps
+    of a contact run with local damping and no follower loads that are not the last of a
+    ``run_steps`` call (which also needs the unbalanced force and the second-half books);
+    every other step is :func:`nodes_ser`. ``nodes[9]`` (5, 2 n) and ``nodes[10]`` (2 n,),
+    the per-DOF mass, are the arrays of the flat pass (:class:`dfem.solver.Solver`)."""
+    if last or dkind != DAMP_LOCAL or not use_fc or use_fl:
+        nodes_ser(nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, last, acc)
+        return
+    _nodes_flat(nodes, dt, alpha)
+    node_v = nodes[1]
+    node_mass = nodes[6]
+    rows = nodes[9]
+    n_def = node_mass.shape[0]
+    keh = 0.0
+    ke = 0.0
+    w0 = 0.0
+    w1 = 0.0
+    w2 = 0.0
+    w3 = 0.0
+    for i in range(n_def):
+        m = node_mass[i]
+        vnx = node_v[i, 0]
+        vny = node_v[i, 1]
+        j = 2 * i
+        keh += 0.5 * m * (vnx * vnx + vny * vny)
+        ke += 0.5 * m * (rows[0, j] + rows[0, j + 1])
+        w0 += rows[1, j] + rows[1, j + 1]
+        w1 += rows[2, j] + rows[2, j + 1]
+        w2 += rows[3, j] + rows[3, j + 1]
+        w3 += rows[4, j] + rows[4, j + 1]
+    _store(acc, keh, ke, 0.0, 0.0, n_def, w0, w1, w2, w3, 0.0, 0.0, 0.0, 0.0)
+
+
 @njit(cache=True, error_model="numpy")
 def zones_and_nodes_ser(zones, nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, acc,
                         last=True):
@@ -260,7 +352,7 @@ def zones_and_nodes_ser(zones, nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, a
     node_x = nodes[0]
     node_f = nodes[2]
     acc[E_STRAIN] = zone_forces_soa(zone_nodes, zone_in, zone_out, node_x, node_f, last)
-    nodes_ser(nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, last, acc)
+    nodes_vec(nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, last, acc)
 
 
 @njit(cache=True, error_model="numpy")
@@ -404,8 +496,10 @@ def run_steps(nsteps, dt, parallel, zones, nodes, bodies, springs, contacts, loa
         :func:`dfem.kernels.zones.zone_forces_soa` (the serial path), ``zone_in`` with the
         fixed rows filled from the four zone arrays before it.
     nodes : (node_x, node_v, node_f, node_fc, node_fl, node_fe, node_mass, node_mode,
-        node_vpres); ``node_x``/``node_v``/forces cover all nodes (deformable then slaved),
-        ``node_mass``/``node_mode``/``node_vpres`` the deformable nodes only.
+        node_vpres, node_rows, node_mass2); ``node_x``/``node_v``/forces cover all nodes
+        (deformable then slaved), ``node_mass``/``node_mode``/``node_vpres`` the deformable
+        nodes only; ``node_rows`` (5, 2 n) scratch and ``node_mass2`` (2 n,), the mass of
+        each deformable DOF, serve the vectorised node pass (:func:`nodes_vec`).
     bodies : see :func:`bodies_update`.
     springs, contacts : see :func:`dfem.kernels.interactions.interaction_forces`.
     loads : (seg_nodes, seg_pressure) follower pressures.
@@ -420,7 +514,7 @@ def run_steps(nsteps, dt, parallel, zones, nodes, bodies, springs, contacts, loa
     dkind = int(damping[0])
     alpha = damping[1]
     cvisc = damping[2]
-    node_x, node_v, node_f, node_fc, node_fl, node_fe, node_mass, node_mode, node_vpres = nodes
+    node_x, node_v, node_f, node_fc, node_fl, node_fe, node_mass, node_mode, node_vpres = nodes[:9]
     seg_nodes, seg_pressure = loads
     # nodes read (and zero) the interaction / follower-load arrays only if something writes
     # them; a contact kernel added to the slot must set use_fc when it has contacts
