@@ -194,7 +194,7 @@ def main():
     # and the vectorised one (dfem's zone pass, branch-free node update), since 2026-12-21
     # faster than the scalar one; "what this machine can do at best" (issue 8, item 4)
     bare_best = min(best["bare"], best["bare_vec"])
-    # the host's speed drifts over minutes (2026-12-21: 1.4x within half an hour), so
+    # the host's speed drifts over minutes (2026-12-21: up to 1.5x in one A/B run), so
     # the best part and the best segment may come from different moments; the ratio of
     # each round (its segment against the bare kernels timed just before it) does not
     per_round = [g["all_in"] / min(g["bare"], g["bare_vec"]) for g in rounds]

@@ -118,10 +118,10 @@ class Solver:
         self.acc = np.zeros(ks.ENERGY_SIZE)
         self.energy0: float | None = None
         self._zone_f = np.zeros((model.zone_count, 6))
-        # row arrays of the serial zone kernel (dfem.kernels.zones.zone_forces_soa): scratch
-        # but for the fixed rows, refilled from the model by every _kernel_args
-        self._zone_in = np.zeros((kz.ZONE_IN_ROWS, model.zone_count))
-        self._zone_out = np.zeros((kz.ZONE_OUT_ROWS, model.zone_count))
+        # arrays derived from the model's zones and from node_mass for the vectorised
+        # passes (zone rows, per-DOF mass): built by _derived when what they come from is a
+        # different object, not at every _kernel_args call
+        self._derived_src: tuple = ()
         #: the Contacts of issue 4, set by :func:`dfem.contact.driver.attach`; when given,
         #: :meth:`run` delegates to :func:`dfem.contact.driver.run_with_contacts`
         self.contacts = None
@@ -323,25 +323,36 @@ class Solver:
     def use_parallel(self) -> bool:
         return numba.get_num_threads() > 1 and self.model.zone_count >= PARALLEL_MIN_ZONES
 
+    def _derived(self) -> None:
+        """The vectorised passes' arrays, rebuilt only when the arrays they are made from
+        are other objects than last time (the model is frozen; a new ``node_mass`` comes
+        from the time-step update or a checkpoint, a new model from ``with_controls``):
+        the zone rows of :func:`dfem.kernels.zones.zone_forces_soa` with the zones' fixed
+        data, and the per-DOF mass and scratch rows of :func:`dfem.kernels.step.nodes_vec`."""
+        m = self.model
+        src = (m.zone_dndx, m.zone_area, m.zone_lam, m.zone_mu, self.node_mass)
+        if len(src) == len(self._derived_src) and all(
+                a is b for a, b in zip(src, self._derived_src, strict=True)):
+            return
+        self._zone_in = np.zeros((kz.ZONE_IN_ROWS, m.zone_count))
+        self._zone_out = np.zeros((kz.ZONE_OUT_ROWS, m.zone_count))
+        kz.zone_soa_static(m.zone_dndx, m.zone_area, m.zone_lam, m.zone_mu, self._zone_in)
+        # the mass of each deformable DOF (x, y side by side) and the node pass's scratch
+        self._node_mass2 = np.repeat(np.asarray(self.node_mass, dtype=float), 2)
+        self._node_rows = np.zeros((5, self._node_mass2.shape[0]))
+        self._derived_src = src
+
     def _kernel_args(self, state):
         m = self.model
-        if self._zone_in.shape[1] != m.zone_count:
-            self._zone_in = np.zeros((kz.ZONE_IN_ROWS, m.zone_count))
-            self._zone_out = np.zeros((kz.ZONE_OUT_ROWS, m.zone_count))
-        kz.zone_soa_static(m.zone_dndx, m.zone_area, m.zone_lam, m.zone_mu, self._zone_in)
+        self._derived()
         zones = (m.zone_nodes, m.zone_dndx, m.zone_area, m.zone_lam, m.zone_mu,
                  m.node_zone_ptr, m.node_zone_idx, self._zone_f, self._zone_in, self._zone_out)
         n = m.node_count
         if not hasattr(self, "_work") or self._work[0].shape[0] != n:
             self._work = (np.zeros((n, 2)), np.zeros((n, 2)))
-        nd = m.deformable_node_count
-        if not hasattr(self, "_node_rows") or self._node_rows.shape[1] != 2 * nd:
-            self._node_rows = np.zeros((5, 2 * nd))  # scratch of the vectorised node pass
-        # the mass of each deformable DOF (x, y side by side), from node_mass as it is now
-        mass2 = np.repeat(np.asarray(self.node_mass, dtype=float), 2)
         nodes = (state.node_x, state.node_v, state.node_f, self._work[0], self._work[1],
                  m.node_fe, _ro(self.node_mass), m.node_mode, m.node_vpres, self._node_rows,
-                 mass2)
+                 self._node_mass2)
         bodies = (state.body_q, state.body_v, state.body_f, m.body_mass, m.body_inertia,
                   m.body_fe, m.body_mode, m.body_vpres, self._servo, m.body_node_ptr,
                   m.slave_r)

@@ -69,9 +69,10 @@ def dof_update(m, v, f_all, mode, v_pres, dt, dkind, alpha, cvisc):
     ``v_pres`` is the reference velocity of local damping (0 unless a test sets it): the
     damping force opposes the velocity relative to it, so a part that a test moves steadily
     (the upper half of a shear box) is not dragged by -alpha |F| sign(v).
+
+    Both the free and the prescribed results are formed and one is returned (no early
+    return): that lets a loop of it vectorise (:func:`_nodes_flat`) and changes no value.
     """
-    if mode != 0:
-        return v_pres, 0.0, m * (v_pres - v) / dt - f_all
     if dkind == DAMP_LOCAL:
         s = 0.0
         rel = v - v_pres
@@ -80,12 +81,18 @@ def dof_update(m, v, f_all, mode, v_pres, dt, dkind, alpha, cvisc):
         elif rel < 0.0:
             s = -1.0
         fd = -alpha * abs(f_all) * s
-        return v + dt * (f_all + fd) / m, fd, 0.0
-    if dkind == DAMP_VISCOUS:
+        vf = v + dt * (f_all + fd) / m
+    elif dkind == DAMP_VISCOUS:
         h = 0.5 * cvisc * dt
-        vn = (v * (1.0 - h) + dt * f_all / m) / (1.0 + h)
-        return vn, m * (vn - v) / dt - f_all, 0.0
-    return v + dt * f_all / m, 0.0, 0.0
+        vf = (v * (1.0 - h) + dt * f_all / m) / (1.0 + h)
+        fd = m * (vf - v) / dt - f_all
+    else:
+        vf = v + dt * f_all / m
+        fd = 0.0
+    fr = m * (v_pres - v) / dt - f_all
+    if mode != 0:
+        return v_pres, 0.0, fr
+    return vf, fd, 0.0
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -247,26 +254,6 @@ def nodes_ser(nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, last, acc):
     _store(acc, keh, ke, fun, fref, n_def, w0, w1, w2, w3, w4, w5, w6, w7)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def dof_update_select(m, v, f_all, mode, v_pres, dt, alpha):
-    """:func:`dof_update` with local damping, written without an early return: the free
-    and the prescribed results are both formed and one is selected, so that a loop of it
-    vectorises. The same operations as :func:`dof_update` on either path, so the same
-    values."""
-    s = 0.0
-    rel = v - v_pres
-    if rel > 0.0:
-        s = 1.0
-    elif rel < 0.0:
-        s = -1.0
-    fd = -alpha * abs(f_all) * s
-    vf = v + dt * (f_all + fd) / m
-    fr = m * (v_pres - v) / dt - f_all
-    if mode != 0:
-        return v_pres, 0.0, fr
-    return vf, fd, 0.0
-
-
 @njit(cache=True, error_model="numpy")
 def _nodes_flat(nodes, dt, alpha):
     """Pass 1 of :func:`nodes_vec`: every deformable DOF as one flat loop (x and y of a
@@ -291,7 +278,8 @@ def _nodes_flat(nodes, dt, alpha):
         node_fc[k] = 0.0
         fa = node_f[k] + fc + fl
         v = node_v[k]
-        vn, fd, fr = dof_update_select(m, v, fa, node_mode[k], node_vpres[k], dt, alpha)
+        vn, fd, fr = dof_update(m, v, fa, node_mode[k], node_vpres[k], dt, DAMP_LOCAL, alpha,
+                                0.0)
         b = dof_books(v, vn, dt, fl, fc, fd, fr)
         node_v[k] = vn
         node_x[k] += dt * vn

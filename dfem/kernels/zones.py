@@ -7,7 +7,8 @@ strain is taken in the rotated frame, ``eps = sym(R^T F) - I``, Hooke's law give
 corotated stress ``s``, and the nodal forces are rotated back,
 ``f_a = -A0 R s dN_a/dX``. A rigid rotation gives ``R^T F = I`` exactly, hence no stress.
 
-Two drivers share the per-zone body :func:`zone_force_one`:
+Every driver computes a zone with :func:`cst_forces` (inlined); two of them read the zone
+through :func:`zone_force_one`:
 
 * :func:`zone_forces_scatter` (serial) adds the forces straight into ``node_f``;
 * :func:`zone_forces_par` (``prange``) writes per-zone forces into ``zone_f``; the node
@@ -34,27 +35,11 @@ from numba import njit, prange
 
 
 @njit(cache=True, inline="always")
-def zone_force_one(e, zone_nodes, zone_dndx, zone_area, zone_lam, zone_mu, node_x):
-    """Zone ``e``: returns (f0x, f0y, f1x, f1y, f2x, f2y, strain energy) [N/m, J/m]: forces
-    on its three nodes and its strain energy (per unit thickness).
-
-    ``zone_dndx[e] = (dN0/dX, dN0/dY, dN1/dX, dN1/dY, dN2/dX, dN2/dY)`` [1/m].
-    """
-    a = zone_nodes[e, 0]
-    b = zone_nodes[e, 1]
-    c = zone_nodes[e, 2]
-    g0x = zone_dndx[e, 0]
-    g0y = zone_dndx[e, 1]
-    g1x = zone_dndx[e, 2]
-    g1y = zone_dndx[e, 3]
-    g2x = zone_dndx[e, 4]
-    g2y = zone_dndx[e, 5]
-    xa = node_x[a, 0]
-    ya = node_x[a, 1]
-    xb = node_x[b, 0]
-    yb = node_x[b, 1]
-    xc = node_x[c, 0]
-    yc = node_x[c, 1]
+def cst_forces(xa, ya, xb, yb, xc, yc, g0x, g0y, g1x, g1y, g2x, g2y, area, lam, mu):
+    """THE corotational CST of one zone from its corner coordinates [m], shape-function
+    gradients (dN_a/dX, dN_a/dY) [1/m], area [m^2] and plane Lame constants [Pa]: returns
+    (f0x, f0y, f1x, f1y, f2x, f2y, strain energy) [N/m, J/m]. Both zone drivers call it
+    (inlined), so the scalar and the vectorised path do the same operations."""
     # deformation gradient F_ij = sum_a x_a,i dN_a/dX_j
     f00 = xa * g0x + xb * g1x + xc * g2x
     f01 = xa * g0y + xb * g1y + xc * g2y
@@ -72,14 +57,11 @@ def zone_force_one(e, zone_nodes, zone_dndx, zone_area, zone_lam, zone_mu, node_
     u01 = 0.5 * ((cs * f01 + sn * f11) + (-sn * f00 + cs * f10))
     exx = u00 - 1.0
     eyy = u11 - 1.0
-    lam = zone_lam[e]
-    mu = zone_mu[e]
     tr = lam * (exx + eyy)
     sxx = tr + 2.0 * mu * exx
     syy = tr + 2.0 * mu * eyy
     sxy = 2.0 * mu * u01
     # P = R s (first Piola-Kirchhoff of the corotated formulation), f_a = -A0 P g_a
-    area = zone_area[e]
     p00 = area * (cs * sxx - sn * sxy)
     p01 = area * (cs * sxy - sn * syy)
     p10 = area * (sn * sxx + cs * sxy)
@@ -88,6 +70,22 @@ def zone_force_one(e, zone_nodes, zone_dndx, zone_area, zone_lam, zone_mu, node_
             -(p00 * g1x + p01 * g1y), -(p10 * g1x + p11 * g1y),
             -(p00 * g2x + p01 * g2y), -(p10 * g2x + p11 * g2y),
             0.5 * area * (sxx * exx + syy * eyy + 2.0 * sxy * u01))
+
+
+@njit(cache=True, inline="always")
+def zone_force_one(e, zone_nodes, zone_dndx, zone_area, zone_lam, zone_mu, node_x):
+    """Zone ``e``: returns (f0x, f0y, f1x, f1y, f2x, f2y, strain energy) [N/m, J/m]: forces
+    on its three nodes and its strain energy (per unit thickness), :func:`cst_forces`.
+
+    ``zone_dndx[e] = (dN0/dX, dN0/dY, dN1/dX, dN1/dY, dN2/dX, dN2/dY)`` [1/m].
+    """
+    a = zone_nodes[e, 0]
+    b = zone_nodes[e, 1]
+    c = zone_nodes[e, 2]
+    return cst_forces(node_x[a, 0], node_x[a, 1], node_x[b, 0], node_x[b, 1], node_x[c, 0],
+                      node_x[c, 1], zone_dndx[e, 0], zone_dndx[e, 1], zone_dndx[e, 2],
+                      zone_dndx[e, 3], zone_dndx[e, 4], zone_dndx[e, 5], zone_area[e],
+                      zone_lam[e], zone_mu[e])
 
 
 @njit(cache=True)
@@ -166,53 +164,14 @@ def zone_soa_static(zone_dndx, zone_area, zone_lam, zone_mu, zone_in):
 
 @njit(cache=True, error_model="numpy")
 def _zone_rows(zin, zout):
-    """The middle pass of :func:`zone_forces_soa`: every zone from its row entries (the
-    arithmetic of :func:`zone_force_one`, operation for operation)."""
+    """The middle pass of :func:`zone_forces_soa`: :func:`cst_forces` of every zone from its
+    row entries, into the rows of ``zout``."""
     for e in range(zin.shape[1]):
-        xa = zin[0, e]
-        ya = zin[1, e]
-        xb = zin[2, e]
-        yb = zin[3, e]
-        xc = zin[4, e]
-        yc = zin[5, e]
-        g0x = zin[6, e]
-        g0y = zin[7, e]
-        g1x = zin[8, e]
-        g1y = zin[9, e]
-        g2x = zin[10, e]
-        g2y = zin[11, e]
-        f00 = xa * g0x + xb * g1x + xc * g2x
-        f01 = xa * g0y + xb * g1y + xc * g2y
-        f10 = ya * g0x + yb * g1x + yc * g2x
-        f11 = ya * g0y + yb * g1y + yc * g2y
-        p = f00 + f11
-        q = f10 - f01
-        r = np.sqrt(p * p + q * q)
-        cs = p / r
-        sn = q / r
-        u00 = cs * f00 + sn * f10
-        u11 = -sn * f01 + cs * f11
-        u01 = 0.5 * ((cs * f01 + sn * f11) + (-sn * f00 + cs * f10))
-        exx = u00 - 1.0
-        eyy = u11 - 1.0
-        lam = zin[13, e]
-        mu = zin[14, e]
-        tr = lam * (exx + eyy)
-        sxx = tr + 2.0 * mu * exx
-        syy = tr + 2.0 * mu * eyy
-        sxy = 2.0 * mu * u01
-        area = zin[12, e]
-        p00 = area * (cs * sxx - sn * sxy)
-        p01 = area * (cs * sxy - sn * syy)
-        p10 = area * (sn * sxx + cs * sxy)
-        p11 = area * (sn * sxy + cs * syy)
-        zout[0, e] = -(p00 * g0x + p01 * g0y)
-        zout[1, e] = -(p10 * g0x + p11 * g0y)
-        zout[2, e] = -(p00 * g1x + p01 * g1y)
-        zout[3, e] = -(p10 * g1x + p11 * g1y)
-        zout[4, e] = -(p00 * g2x + p01 * g2y)
-        zout[5, e] = -(p10 * g2x + p11 * g2y)
-        zout[6, e] = 0.5 * area * (sxx * exx + syy * eyy + 2.0 * sxy * u01)
+        r = cst_forces(zin[0, e], zin[1, e], zin[2, e], zin[3, e], zin[4, e], zin[5, e],
+                       zin[6, e], zin[7, e], zin[8, e], zin[9, e], zin[10, e], zin[11, e],
+                       zin[12, e], zin[13, e], zin[14, e])
+        for k in range(ZONE_OUT_ROWS):
+            zout[k, e] = r[k]
 
 
 @njit(cache=True)
