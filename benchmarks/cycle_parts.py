@@ -34,7 +34,7 @@ import dfem.solver  # noqa: F401  (import order: dfem.kernels.contacts needs it 
 from dfem.kernels import contacts as kc
 from dfem.kernels import step as ks
 from dfem.kernels import zones as kz
-from dfem.kernels.zones import _zone_rows, zone_forces_soa
+from dfem.kernels.zones import zone_forces_soa
 
 #: contact arrays the kernel writes (indices into Contacts.kernel_args())
 MUTABLE_CONTACT = (0, 1, 2, 3, 4, 5, 11, 13, 14)
@@ -103,10 +103,11 @@ def bare_kernel(nsteps, dt, tri, dndx, area, lam, mu, mass, x, v, f, fixed, alph
 
 
 @njit(cache=True, error_model="numpy")
-def _bare_nodes(dt, mass, free, x, v, f, alpha):
-    """Node update of :func:`bare_kernel_vec`: x, y as one flat loop, no branches (a
-    ``free`` factor of 0 or 1 per DOF instead of skipping fixed nodes), so that it
-    vectorises."""
+def _bare_nodes(dt, mass2, free, x, v, f, alpha):
+    """Node update of :func:`bare_kernel_vec`: x, y as one flat loop with a per-DOF mass
+    ``mass2`` and no branches (a ``free`` factor of 0 or 1 per DOF instead of skipping fixed
+    nodes), so that it vectorises (an index ``k >> 1`` into per-node masses would keep it
+    scalar, as in :func:`dfem.kernels.step._nodes_flat`)."""
     xf = x.reshape(-1)
     vf = v.reshape(-1)
     ff = f.reshape(-1)
@@ -114,49 +115,33 @@ def _bare_nodes(dt, mass, free, x, v, f, alpha):
         fk = ff[k]
         vk = vf[k]
         sg = (vk > 0.0) * 1.0 - (vk < 0.0) * 1.0
-        vk = vk + free[k] * (dt * (fk - alpha * abs(fk) * sg) / mass[k >> 1])
+        vk = vk + free[k] * (dt * (fk - alpha * abs(fk) * sg) / mass2[k])
         vf[k] = vk
         xf[k] += dt * vk
 
 
 @njit(cache=True)
-def bare_kernel_vec(nsteps, dt, tri, zin, zout, mass, x, v, f, free, alpha):
-    """The bare kernel at its best on this machine (AVX2): the zone pass of dfem's serial
-    step (gather the coordinates into zone rows, :func:`dfem.kernels.zones._zone_rows`,
-    scatter), then a branch-free node update with local damping. Nothing else: no
-    energies, contacts, bodies or prescribed velocities. ``zin`` holds the zones' fixed
-    rows (:func:`dfem.kernels.zones.zone_soa_static`)."""
+def bare_kernel_vec(nsteps, dt, tri, zin, zout, mass2, x, v, f, free, alpha):
+    """The bare kernel at its best on this machine (AVX2): dfem's vectorised zone pass
+    (:func:`dfem.kernels.zones.zone_forces_soa`, without the strain energy), then a
+    branch-free node update with local damping. Nothing else: no energies, contacts, bodies
+    or prescribed velocities. ``zin`` holds the zones' fixed rows
+    (:func:`dfem.kernels.zones.zone_soa_static`)."""
     for _ in range(nsteps):
-        for e in range(tri.shape[0]):
-            a, b, c = tri[e, 0], tri[e, 1], tri[e, 2]
-            zin[0, e] = x[a, 0]
-            zin[1, e] = x[a, 1]
-            zin[2, e] = x[b, 0]
-            zin[3, e] = x[b, 1]
-            zin[4, e] = x[c, 0]
-            zin[5, e] = x[c, 1]
-        _zone_rows(zin, zout)
-        f[:] = 0.0
-        for e in range(tri.shape[0]):
-            a, b, c = tri[e, 0], tri[e, 1], tri[e, 2]
-            f[a, 0] += zout[0, e]
-            f[a, 1] += zout[1, e]
-            f[b, 0] += zout[2, e]
-            f[b, 1] += zout[3, e]
-            f[c, 0] += zout[4, e]
-            f[c, 1] += zout[5, e]
-        _bare_nodes(dt, mass, free, x, v, f, alpha)
+        zone_forces_soa(tri, zin, zout, x, f, False)
+        _bare_nodes(dt, mass2, free, x, v, f, alpha)
 
 
-def bare_vec_args(zone_nodes, zone_dndx, zone_area, zone_lam, zone_mu, fixed):
-    """(tri, zin, zout, free) for :func:`bare_kernel_vec` from a model's zone arrays and a
-    per-node fixed flag."""
+def bare_vec_args(zone_nodes, zone_dndx, zone_area, zone_lam, zone_mu, fixed, node_mass):
+    """(tri, zin, zout, mass2, free) for :func:`bare_kernel_vec` from a model's zone arrays,
+    a per-node fixed flag and the node masses."""
     m = zone_nodes.shape[0]
     zin = np.zeros((kz.ZONE_IN_ROWS, m))
     zout = np.zeros((kz.ZONE_OUT_ROWS, m))
     kz.zone_soa_static(zone_dndx, zone_area, zone_lam, zone_mu, zin)
     free = np.repeat(np.where(np.asarray(fixed), 0.0, 1.0), 2)
-    return np.ascontiguousarray(zone_nodes), zin, zout, free
+    mass2 = np.repeat(np.asarray(node_mass, dtype=float), 2)
+    return np.ascontiguousarray(zone_nodes), zin, zout, mass2, free
 
 
 def _copy_args(solver, state, contacts):
@@ -246,13 +231,17 @@ class Parts:
                   et["edge_prev"], c.block_mat)
         return time.perf_counter() - t0
 
-    def bare(self, n):
+    def _bare_state(self):
+        """Copies of the deformable nodes' x, v, a force buffer, and the fixed-node flags."""
         m = self.model
         nd = m.deformable_node_count
         x = np.array(self.state.node_x[:nd])
-        v = np.array(self.state.node_v[:nd])
-        f = np.zeros_like(x)
-        fixed = np.asarray(np.all(m.node_mode != 0, axis=1))
+        return (x, np.array(self.state.node_v[:nd]), np.zeros_like(x),
+                np.asarray(np.all(m.node_mode != 0, axis=1)))
+
+    def bare(self, n):
+        m = self.model
+        x, v, f, fixed = self._bare_state()
         t0 = time.perf_counter()
         bare_kernel(n, self.solver.dt, np.asarray(m.zone_nodes), np.asarray(m.zone_dndx),
                     np.asarray(m.zone_area), np.asarray(m.zone_lam), np.asarray(m.zone_mu),
@@ -261,16 +250,11 @@ class Parts:
 
     def bare_vec(self, n):
         m = self.model
-        nd = m.deformable_node_count
-        x = np.array(self.state.node_x[:nd])
-        v = np.array(self.state.node_v[:nd])
-        f = np.zeros_like(x)
-        fixed = np.asarray(np.all(m.node_mode != 0, axis=1))
-        tri, zin, zout, free = bare_vec_args(m.zone_nodes, m.zone_dndx, m.zone_area,
-                                             m.zone_lam, m.zone_mu, fixed)
+        x, v, f, fixed = self._bare_state()
+        args = bare_vec_args(m.zone_nodes, m.zone_dndx, m.zone_area, m.zone_lam, m.zone_mu,
+                             fixed, self.solver.node_mass)
         t0 = time.perf_counter()
-        bare_kernel_vec(n, self.solver.dt, tri, zin, zout, np.asarray(self.solver.node_mass),
-                        x, v, f, free, 0.8)
+        bare_kernel_vec(n, self.solver.dt, *args[:4], x, v, f, args[4], 0.8)
         return time.perf_counter() - t0
 
 
