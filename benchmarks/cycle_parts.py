@@ -37,7 +37,7 @@ from dfem.kernels import zones as kz
 from dfem.kernels.zones import zone_forces_soa
 
 #: contact arrays the kernel writes (indices into Contacts.kernel_args())
-MUTABLE_CONTACT = (0, 1, 2, 3, 4, 5, 11, 13, 14)
+MUTABLE_CONTACT = (0, 1, 2, 3, 4, 5, 11, 13, 14, 15, 16)
 
 
 @njit(cache=True)

@@ -47,6 +47,27 @@ def test_compiled_contact_update_equals_py_func():
     assert (c.fail == 1).any() and (c.fail == 0).any()  # a mix of broken and intact
 
 
+def test_serial_row_pass_is_bit_identical_to_the_per_contact_update():
+    """The serial kernel forms every contact's first projection, gap and shear increment in
+    a vectorised pre-pass (contact_rows); the parallel kernel forms them per contact
+    (contact_one). Same operations, so the same bits: exact equality, no tolerance."""
+    out = []
+    for par in (False, True):
+        model, c, st = _moving(2)
+        c.set_run(1e-4, parallel=par)
+        fc = np.zeros_like(st.node_x)
+        for _ in range(3):  # the contacts' history (tau, bonds) carries from step to step
+            kc.contact_step(st.node_x, st.node_v, fc, c.kernel_args())
+        n = c.count
+        out.append((fc, c.cs[:n].copy(), c.cm[:n].copy(), c.ci[:n].copy(),
+                    c.params[kc.P_WFRIC], tuple(c.ctr[:6])))
+    (f0, s0, m0, i0, w0, t0), (f1, s1, m1, i1, w1, t1) = out
+    assert np.array_equal(f0, f1) and np.array_equal(s0, s1, equal_nan=True)
+    assert np.array_equal(m0, m1) and np.array_equal(i0, i1)
+    assert w0 == w1 and t0 == t1
+    assert (m0[:, 2] != 0).any() and (m0[:, 0] != 0).any()  # some bonds broke, some hold
+
+
 @pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs 2 threads")
 def test_two_threads_give_the_same_forces():
     out = []

@@ -225,6 +225,9 @@ class Contacts:
         self.cm = np.zeros((cap, 3), np.int8)
         self.cside = np.zeros(cap, np.int8)
         self.cfo = np.zeros((cap, 2))
+        # scratch rows of the vectorised first projection (kc.contact_rows): no history
+        self.crow_in = np.zeros((12, cap))
+        self.crow_out = np.zeros((6, cap))
 
     @property
     def capacity(self) -> int:
@@ -244,7 +247,7 @@ class Contacts:
         et = self.et
         return (self.ci, self.cp, self.cs, self.cm, self.cside, self.cfo, et["edge_nodes"],
                 et["edge_next"], et["edge_prev"], et["node_bwd"], et["node_fwd"], self.x_ref,
-                et["bnodes"], self.params, self.ctr)
+                et["bnodes"], self.params, self.ctr, self.crow_in, self.crow_out)
 
     def set_run(self, dt: float, *, parallel: bool = False, time: float | None = None,
                 step: int | None = None) -> None:

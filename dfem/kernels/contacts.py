@@ -96,6 +96,14 @@ def track_edge(x, y, e, edge_nodes, edge_next, edge_prev, node_x, bonded):
     (contact_one does not open it there).
     """
     s, tx, ty, ln = _proj(x, y, e, edge_nodes, node_x)
+    return track_edge_from(x, y, e, s, tx, ty, ln, edge_nodes, edge_next, edge_prev, node_x,
+                           bonded)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def track_edge_from(x, y, e, s, tx, ty, ln, edge_nodes, edge_next, edge_prev, node_x, bonded):
+    """:func:`track_edge` from the projection (s, tx, ty, ln) of (x, y) on ``e``, already
+    formed (by :func:`_proj`, or for every contact at once by :func:`contact_rows`)."""
     for _ in range(8):
         if s > 1.0:
             en = edge_next[e]
@@ -122,7 +130,7 @@ def track_edge(x, y, e, edge_nodes, edge_next, edge_prev, node_x, bonded):
     return e, s, beyond, tx, ty, ln
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def vertex_switch(i, x, y, e, s, tx, ty, sides, node_x, edge_nodes, edge_next, edge_prev,
                   node_bwd, node_fwd):
     """At a vertex of the target, pick the edge that faces the node's own boundary.
@@ -168,7 +176,7 @@ def vertex_switch(i, x, y, e, s, tx, ty, sides, node_x, edge_nodes, edge_next, e
     return en
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def exit_switch(x, y, e, s, gap, ln, node_x, edge_nodes, edge_next, edge_prev):
     """Inside a corner of the target, take the edge the node is nearest to leaving by.
 
@@ -198,7 +206,70 @@ def exit_switch(x, y, e, s, gap, ln, node_x, edge_nodes, edge_next, edge_prev):
 @njit(cache=True, inline="always", error_model="numpy")
 def contact_one(c, node_x, node_v, edge_nodes, edge_next, edge_prev, node_bwd, node_fwd, ci,
                 cp, cs, cm, cside, cfo, dt):
-    """Update contact ``c``: geometry, law, force into ``cfo[c]``.
+    """Update contact ``c``: geometry, law, force into ``cfo[c]``; see
+    :func:`contact_one_from` (this forms the first projection itself)."""
+    i = ci[c, CI_NODE]
+    s0, tx0, ty0, ln0 = _proj(node_x[i, 0], node_x[i, 1], ci[c, CI_EDGE], edge_nodes, node_x)
+    return contact_one_from(c, s0, tx0, ty0, ln0, 0.0, 0.0, False, node_x, node_v, edge_nodes,
+                            edge_next, edge_prev, node_bwd, node_fwd, ci, cp, cs, cm, cside,
+                            cfo, dt)
+
+
+@njit(cache=True, error_model="numpy")
+def contact_rows(n, node_x, node_v, edge_nodes, ci, dt, rin, rout):
+    """The first projection of every contact point on its stored edge, at once: rows
+    ``rout`` (6, cap) = xi, tx, ty, length of :func:`_proj`, the gap and the shear
+    increment dus that :func:`contact_one_from` forms when the point stays on that edge
+    (the same operations, so the same values), through the gathered coordinates and
+    velocities ``rin`` (12, cap). Gather and compute are separate loops so that the compute
+    vectorises (AVX2); in the contact loop the projection's square root and three divisions
+    sat on each contact's critical path."""
+    for c in range(n):
+        i = ci[c, CI_NODE]
+        e = ci[c, CI_EDGE]
+        p = edge_nodes[e, 0]
+        q = edge_nodes[e, 1]
+        rin[0, c] = node_x[i, 0]
+        rin[1, c] = node_x[i, 1]
+        rin[2, c] = node_x[p, 0]
+        rin[3, c] = node_x[p, 1]
+        rin[4, c] = node_x[q, 0]
+        rin[5, c] = node_x[q, 1]
+        rin[6, c] = node_v[i, 0]
+        rin[7, c] = node_v[i, 1]
+        rin[8, c] = node_v[p, 0]
+        rin[9, c] = node_v[p, 1]
+        rin[10, c] = node_v[q, 0]
+        rin[11, c] = node_v[q, 1]
+    for c in range(n):
+        x = rin[0, c]
+        y = rin[1, c]
+        px = rin[2, c]
+        py = rin[3, c]
+        dx = rin[4, c] - px
+        dy = rin[5, c] - py
+        ln = np.sqrt(dx * dx + dy * dy)
+        s = ((x - px) * dx + (y - py) * dy) / (ln * ln)
+        tx = dx / ln
+        ty = dy / ln
+        rout[0, c] = s
+        rout[1, c] = tx
+        rout[2, c] = ty
+        rout[3, c] = ln
+        rout[4, c] = (x - px) * ty - (y - py) * tx
+        r = 1.0 - s
+        vrx = rin[6, c] - r * rin[8, c] - s * rin[10, c]
+        vry = rin[7, c] - r * rin[9, c] - s * rin[11, c]
+        rout[5, c] = (vrx * tx + vry * ty) * dt
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def contact_one_from(c, s0, tx0, ty0, ln0, gap0, dus0, pre, node_x, node_v, edge_nodes,
+                     edge_next, edge_prev, node_bwd, node_fwd, ci, cp, cs, cm, cside, cfo, dt):
+    """Update contact ``c``: geometry, law, force into ``cfo[c]``, given the projection
+    (s0, tx0, ty0, ln0) of its node on its stored edge (:func:`_proj`) and, if ``pre``,
+    the gap and shear increment on that edge (:func:`contact_rows`), used when the point
+    stays on it.
 
     Returns (event, dissipated energy [J/m], lost, node, edge start node, edge end node,
     xi, fx, fy): ``lost`` = 1 when a touching point has just run off the corner of its
@@ -210,8 +281,10 @@ def contact_one(c, node_x, node_v, edge_nodes, edge_next, edge_prev, node_bwd, n
     x = node_x[i, 0]
     y = node_x[i, 1]
     bonded0 = cm[c, CM_BONDED]
-    e, s, beyond, tx, ty, ln = track_edge(x, y, ci[c, CI_EDGE], edge_nodes, edge_next,
-                                          edge_prev, node_x, bonded0)
+    e0 = ci[c, CI_EDGE]
+    e, s, beyond, tx, ty, ln = track_edge_from(x, y, e0, s0, tx0, ty0, ln0,
+                                               edge_nodes, edge_next, edge_prev, node_x,
+                                               bonded0)
     if bonded0 == 0 and (s < VERTEX_FRAC or s > 1.0 - VERTEX_FRAC):
         e2 = vertex_switch(i, x, y, e, s, tx, ty, cside[c], node_x, edge_nodes, edge_next,
                            edge_prev, node_bwd, node_fwd)
@@ -220,7 +293,10 @@ def contact_one(c, node_x, node_v, edge_nodes, edge_next, edge_prev, node_bwd, n
                                                   node_x, 0)
     p = edge_nodes[e, 0]
     # outward normal of the (counter-clockwise) target block: (ty, -tx)
-    gap = (x - node_x[p, 0]) * ty - (y - node_x[p, 1]) * tx
+    if pre and e == e0:
+        gap = gap0
+    else:
+        gap = (x - node_x[p, 0]) * ty - (y - node_x[p, 1]) * tx
     # inside a corner (exit_switch), tried only where it can apply: most points are far
     # from a vertex compared with their depth
     if bonded0 == 0 and gap < 0.0 and min(s, 1.0 - s) * ln <= EXIT_REACH * -gap:
@@ -242,10 +318,13 @@ def contact_one(c, node_x, node_v, edge_nodes, edge_next, edge_prev, node_bwd, n
         gap = max(gap, beyond)
         if cs[c, CS_UN] <= 0.0:  # it was touching: another block may take over, rebuild
             lost = 1
-    r = 1.0 - s
-    vrx = node_v[i, 0] - r * node_v[p, 0] - s * node_v[q, 0]
-    vry = node_v[i, 1] - r * node_v[p, 1] - s * node_v[q, 1]
-    dus = (vrx * tx + vry * ty) * dt
+    if pre and e == e0 and s == s0:
+        dus = dus0
+    else:
+        r = 1.0 - s
+        vrx = node_v[i, 0] - r * node_v[p, 0] - s * node_v[q, 0]
+        vry = node_v[i, 1] - r * node_v[p, 1] - s * node_v[q, 1]
+        dus = (vrx * tx + vry * ty) * dt
     un = gap + cp[c, CP_GAP0]
     sn, tau, bonded, mode, event, diss = coulomb_update(
         un, dus, cs[c, CS_TAU], cm[c, CM_BONDED], cp[c, CP_KN], cp[c, CP_KS], cp[c, CP_C],
@@ -303,20 +382,24 @@ def contact_forces_par(n, node_x, node_v, edges, ci, cp, cs, cm, cside, cfo, dt,
 # specimen's 1,300 contacts cost as much as the contacts themselves).
 @njit(cache=True, parallel=True, error_model="numpy")
 def contact_forces_ser(n, node_x, node_v, node_fc, edges, ci, cp, cs, cm, cside, cfo, dt, step,
-                       time):
+                       time, rin, rout):
     """Serial :func:`contact_forces_par` with the scatter of
     :func:`scatter_contact_forces` fused into the same loop (same order of additions into
     ``node_fc``, so the same numbers); returns the same tuple. The scatter takes the
-    node, edge nodes, xi and force from :func:`contact_one` (the values it stores)."""
+    node, edge nodes, xi and force from :func:`contact_one` (the values it stores).
+    The first projection of every contact is formed beforehand, vectorised
+    (:func:`contact_rows` into the scratch rows ``rin``, ``rout``)."""
     nt = 0
     nsh = 0
     w = 0.0
     nl = 0
     edge_nodes, edge_next, edge_prev, node_bwd, node_fwd = edges
+    contact_rows(n, node_x, node_v, edge_nodes, ci, dt, rin, rout)
     for c in range(n):
-        ev, d, lost, i, p, q, s, fx, fy = contact_one(
-            c, node_x, node_v, edge_nodes, edge_next, edge_prev, node_bwd, node_fwd, ci, cp,
-            cs, cm, cside, cfo, dt)
+        ev, d, lost, i, p, q, s, fx, fy = contact_one_from(
+            c, rout[0, c], rout[1, c], rout[2, c], rout[3, c], rout[4, c], rout[5, c], True,
+            node_x, node_v, edge_nodes, edge_next, edge_prev, node_bwd, node_fwd, ci, cp, cs,
+            cm, cside, cfo, dt)
         w += d
         nl += lost
         if ev != FAIL_NONE:
@@ -385,7 +468,8 @@ def contact_step(node_x, node_v, node_fc, contacts):
     """THE per-step contact call (slot of :func:`dfem.kernels.interactions.interaction_forces`).
 
     ``contacts = (ci, cp, cs, cm, cside, cfo, edge_nodes, edge_next, edge_prev, node_bwd,
-    node_fwd, x_ref, bnodes, params, ctr)``. Updates all contacts, adds their forces into
+    node_fwd, x_ref, bnodes, params, ctr, rin, rout)`` (the last two: scratch rows (12, cap)
+    and (6, cap) of :func:`contact_rows`). Updates all contacts, adds their forces into
     ``node_fc``, books
     failures and dissipated energy, and raises ``ctr[C_FLAG]`` when a boundary node has
     moved more than half the skin since the last broad-phase rebuild (the caller then ends
@@ -394,7 +478,7 @@ def contact_step(node_x, node_v, node_fc, contacts):
     (the step loop books it after its last step).
     """
     (ci, cp, cs, cm, cside, cfo, edge_nodes, edge_next, edge_prev, node_bwd, node_fwd, x_ref,
-     bnodes, params, ctr) = contacts
+     bnodes, params, ctr, rin, rout) = contacts
     n = ctr[C_COUNT]
     dt = params[P_DT]
     step = ctr[C_STEP]
@@ -408,7 +492,7 @@ def contact_step(node_x, node_v, node_fc, contacts):
         scatter_contact_forces(n, node_fc, edge_nodes, ci, cs, cfo)
     else:
         nt, nsh, w, nl = contact_forces_ser(n, node_x, node_v, node_fc, edges, ci, cp, cs, cm,
-                                            cside, cfo, dt, step, time)
+                                            cside, cfo, dt, step, time, rin, rout)
     ctr[C_NTEN] += nt
     ctr[C_NSHEAR] += nsh
     ctr[C_EVENTS] += nt + nsh
