@@ -99,3 +99,45 @@ def test_buffers_grow_on_overflow_outside_the_hot_loop():
     assert c.count > 2 and c.capacity >= c.count
     f = sum(c.force[c.contact_block() == 1]) - sum(c.force[c.target_block() == 1])
     assert f[1] == pytest.approx(ROCK.density * 0.05 * G * 0.1, rel=0.01)
+
+
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs 2 threads")
+def test_parallel_blocked_step_with_contacts_equals_serial(monkeypatch):
+    """The 2-thread step runs the zones and the nodes in blocks (here 7,200 zones in four
+    blocks, 3,782 nodes in two) through the vectorised passes, and the contacts in
+    parallel. With contacts and local damping it takes the flat DOF update within each
+    node block on every step but the last of a chunk, which goes node by node: both are
+    exercised. It agrees with the serial step to round-off, not to the bit: the zone forces
+    are added per node in CSR order and the books summed per block."""
+    import dfem.solver as solver_mod
+
+    out = []
+    for threads in (1, 2):
+        mesh = stacked(0.1, 0.1, 60, 30, rows=2)
+        b = ModelBuilder()
+        r = b.add_blocks(mesh, ROCK)
+        b.fix(np.flatnonzero(np.isclose(mesh.node_x[:, 1], 0.0)) + r.start, "xy")
+        top = mesh.bnd_nodes[mesh.bnd_edge == 2]
+        b.apply_traction(top + r.start, (3e5, -1e6))
+        model = b.finalize()
+        assert model.zone_count > 3 * 2048 and model.deformable_node_count > 2048
+        c = Contacts.build(model, [(mesh, r.start)], {"flaw": LAW})
+        monkeypatch.setattr(solver_mod, "PARALLEL_MIN_ZONES", 0 if threads == 2 else 10**9)
+        numba.set_num_threads(threads)
+        try:
+            s = Solver(model)
+            assert s.use_parallel() == (threads == 2)
+            st = model.state()
+            run(s, st, c, 400, chunk=100)
+        finally:
+            numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+        out.append((st.node_x - model.node_x0, s.energy(), c.sigma_n.copy()))
+    (u1, e1, sn1), (u2, e2, sn2) = out
+    scale = np.abs(u1).max()
+    assert scale > 0
+    # round-off of reordered sums, grown over 400 steps: 1e-9 of the largest displacement
+    # leaves six orders of magnitude between it and any real difference
+    assert np.abs(u1 - u2).max() < 1e-9 * scale
+    for k in ("strain", "kinetic", "damping_work", "external_work"):
+        assert e1[k] == pytest.approx(e2[k], rel=1e-9, abs=1e-12 * abs(e1["strain"]))
+    assert np.allclose(sn1, sn2, rtol=1e-7, atol=1e-9 * np.abs(sn1).max())

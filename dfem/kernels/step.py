@@ -25,7 +25,7 @@ from numba import njit, prange
 
 from dfem.kernels.contacts import contact_stored, contacts_pending
 from dfem.kernels.interactions import interaction_forces, pressure_forces
-from dfem.kernels.zones import zone_force_one, zone_forces_soa
+from dfem.kernels.zones import zone_forces_soa, zone_rows_range
 
 #: columns of the servo table (bodies_update)
 SERVO_COLUMNS = 8
@@ -155,20 +155,65 @@ def node_update_one(i, fzx, fzy, dt, node_x, node_v, node_fc, node_fl, node_fe, 
             bx[4] + by[4], bx[5] + by[5], bx[6] + by[6], bx[7] + by[7])
 
 
+#: zones per block of the parallel zone pass (gather and vectorised forces of one block
+#: stay in the cache: 13 rows x 2,048 x 8 bytes = 213 kB)
+PAR_ZONE_BLOCK = 2048
+#: deformable nodes per block of the parallel node pass
+PAR_NODE_BLOCK = 2048
+
+
 @njit(cache=True, parallel=True, error_model="numpy")
-def zones_and_nodes_par(zones, nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, acc):
-    """Parallel step part over zones then nodes (gather through the node-zone CSR)."""
-    zone_nodes, zone_dndx, zone_area, zone_lam, zone_mu, nz_ptr, nz_idx, zone_f = zones[:8]
+def zones_and_nodes_par(zones, nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, acc,
+                        last=True):
+    """Parallel step part: zone forces, then the node update (zone forces gathered per
+    node through the node-zone CSR, race-free).
+
+    Zones in blocks of PAR_ZONE_BLOCK across the threads, each block through the serial
+    path's vectorised passes (:func:`dfem.kernels.zones.zone_rows_range`) into the zone
+    rows ``zones[9]``; nodes in blocks of PAR_NODE_BLOCK, each through the vectorised flat
+    DOF update and the books of :func:`nodes_vec` when that applies (local damping,
+    contacts, no follower loads, not the ``last`` step of a call), else node by node
+    (:func:`node_update_one`). Per node the zone forces are added in CSR order and the
+    books summed per block, so the numbers agree with the serial path to round-off, not
+    to the bit (``tests/test_mechanics_core.py``)."""
+    zone_nodes = zones[0]
+    nz_ptr = zones[5]
+    nz_idx = zones[6]
+    zin = zones[8]
+    zout = zones[9]
     node_x, node_v, node_f, node_fc, node_fl, node_fe, node_mass, node_mode, node_vpres = nodes[:9]
+    m = zone_nodes.shape[0]
     es = 0.0
-    for e in prange(zone_nodes.shape[0]):
-        r = zone_force_one(e, zone_nodes, zone_dndx, zone_area, zone_lam, zone_mu, node_x)
-        for k in range(6):
-            zone_f[e, k] = r[k]
-        es += r[6]
+    for b in prange((m + PAR_ZONE_BLOCK - 1) // PAR_ZONE_BLOCK):
+        lo = b * PAR_ZONE_BLOCK
+        es += zone_rows_range(zone_nodes, node_x, zin, zout, lo, min(lo + PAR_ZONE_BLOCK, m))
     acc[E_STRAIN] = es
-    zf = zone_f.reshape(-1, 2)
     n_def = node_mass.shape[0]
+    nb = (n_def + PAR_NODE_BLOCK - 1) // PAR_NODE_BLOCK
+    if not last and dkind == DAMP_LOCAL and use_fc and not use_fl:
+        keh = 0.0
+        ke = 0.0
+        w0 = 0.0
+        w1 = 0.0
+        w2 = 0.0
+        w3 = 0.0
+        for b in prange(nb):
+            lo = b * PAR_NODE_BLOCK
+            hi = min(lo + PAR_NODE_BLOCK, n_def)
+            for i in range(lo, hi):
+                fzx, fzy = _csr_zone_force(i, nz_ptr, nz_idx, zout)
+                node_f[i, 0] = fzx
+                node_f[i, 1] = fzy
+            _nodes_flat(nodes, dt, alpha, 2 * lo, 2 * hi)
+            r = _node_books(nodes, lo, hi)
+            keh += r[0]
+            ke += r[1]
+            w0 += r[2]
+            w1 += r[3]
+            w2 += r[4]
+            w3 += r[5]
+        _store(acc, keh, ke, 0.0, 0.0, n_def, w0, w1, w2, w3, 0.0, 0.0, 0.0, 0.0)
+        return
     keh = 0.0
     ke = 0.0
     fun = 0.0
@@ -182,12 +227,7 @@ def zones_and_nodes_par(zones, nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, a
     w6 = 0.0
     w7 = 0.0
     for i in prange(n_def):
-        fzx = 0.0
-        fzy = 0.0
-        for j in range(nz_ptr[i], nz_ptr[i + 1]):
-            k = nz_idx[j]
-            fzx += zf[k, 0]
-            fzy += zf[k, 1]
+        fzx, fzy = _csr_zone_force(i, nz_ptr, nz_idx, zout)
         node_f[i, 0] = fzx
         node_f[i, 1] = fzy
         r = node_update_one(i, fzx, fzy, dt, node_x, node_v, node_fc, node_fl, node_fe,
@@ -206,6 +246,21 @@ def zones_and_nodes_par(zones, nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, a
         w6 += r[10]
         w7 += r[11]
     _store(acc, keh, ke, fun, fref, n_def, w0, w1, w2, w3, w4, w5, w6, w7)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _csr_zone_force(i, nz_ptr, nz_idx, zout):
+    """Zone force on node ``i`` [N/m]: its entries ``3 e + k`` (zone e, corner k) of the
+    node-zone CSR read from the zone rows ``zout`` (rows 2k, 2k + 1) in CSR order."""
+    fzx = 0.0
+    fzy = 0.0
+    for j in range(nz_ptr[i], nz_ptr[i + 1]):
+        k = nz_idx[j]
+        e = k // 3
+        c = k - 3 * e
+        fzx += zout[2 * c, e]
+        fzy += zout[2 * c + 1, e]
+    return fzx, fzy
 
 
 # parallel=True although nothing here runs in parallel: numba's parallel pipeline compiles
@@ -255,13 +310,15 @@ def nodes_ser(nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, last, acc):
 
 
 @njit(cache=True, error_model="numpy")
-def _nodes_flat(nodes, dt, alpha):
-    """Pass 1 of :func:`nodes_vec`: every deformable DOF as one flat loop (x and y of a
-    node side by side), its velocity and position updated and its terms of the kinetic
-    energy and work books written to ``rows`` (5, 2 n): v(t-dt/2) v(t+dt/2) and the four
-    work increments of :func:`dof_books`. Flat, with a per-DOF mass (``node_mass2``) and no
-    reduction, so that LLVM vectorises it (an index ``k >> 1`` into a per-node mass, or a
-    loop over nodes with an inner one over x and y, keeps it scalar)."""
+def _nodes_flat(nodes, dt, alpha, lo, hi):
+    """Pass 1 of :func:`nodes_vec` for the deformable DOFs ``lo`` to ``hi - 1`` (x and y
+    of a node side by side, ``2 i`` and ``2 i + 1``): velocity and position updated, the
+    DOF's terms of the kinetic energy and work books written to ``rows`` (5, 2 n): v(t-dt/2)
+    v(t+dt/2) and the four work increments of :func:`dof_books`. Flat, with a per-DOF mass
+    (``node_mass2``), no reduction and unsigned indices, so that LLVM vectorises it (an
+    index ``k >> 1`` into a per-node mass, a loop over nodes with an inner one over x and
+    y, or a signed start index, which numba guards against wrap-around, keep it scalar).
+    The serial step runs it on all DOFs, the parallel one on blocks."""
     node_x = nodes[0].reshape(-1)
     node_v = nodes[1].reshape(-1)
     node_f = nodes[2].reshape(-1)
@@ -271,7 +328,7 @@ def _nodes_flat(nodes, dt, alpha):
     node_vpres = nodes[8].reshape(-1)
     rows = nodes[9]
     mass2 = nodes[10]
-    for k in range(mass2.shape[0]):
+    for k in range(np.uint64(lo), np.uint64(hi)):
         m = mass2[k]
         fl = node_fe[k]
         fc = node_fc[k]
@@ -302,18 +359,27 @@ def nodes_vec(nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, last, acc):
     if last or dkind != DAMP_LOCAL or not use_fc or use_fl:
         nodes_ser(nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, last, acc)
         return
-    _nodes_flat(nodes, dt, alpha)
+    _nodes_flat(nodes, dt, alpha, 0, nodes[10].shape[0])
+    n_def = nodes[6].shape[0]
+    keh, ke, w0, w1, w2, w3 = _node_books(nodes, 0, n_def)
+    _store(acc, keh, ke, 0.0, 0.0, n_def, w0, w1, w2, w3, 0.0, 0.0, 0.0, 0.0)
+
+
+@njit(cache=True, error_model="numpy")
+def _node_books(nodes, lo, hi):
+    """Pass 2 of :func:`nodes_vec` for nodes ``lo`` to ``hi - 1``: the kinetic energies
+    and the four work books summed in node order from the rows of :func:`_nodes_flat`,
+    with the operations of :func:`node_update_one`; returns (keh, ke, w0, w1, w2, w3)."""
     node_v = nodes[1]
     node_mass = nodes[6]
     rows = nodes[9]
-    n_def = node_mass.shape[0]
     keh = 0.0
     ke = 0.0
     w0 = 0.0
     w1 = 0.0
     w2 = 0.0
     w3 = 0.0
-    for i in range(n_def):
+    for i in range(lo, hi):
         m = node_mass[i]
         vnx = node_v[i, 0]
         vny = node_v[i, 1]
@@ -324,7 +390,7 @@ def nodes_vec(nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, last, acc):
         w1 += rows[2, j] + rows[2, j + 1]
         w2 += rows[3, j] + rows[3, j + 1]
         w3 += rows[4, j] + rows[4, j + 1]
-    _store(acc, keh, ke, 0.0, 0.0, n_def, w0, w1, w2, w3, 0.0, 0.0, 0.0, 0.0)
+    return keh, ke, w0, w1, w2, w3
 
 
 @njit(cache=True, error_model="numpy")
@@ -481,8 +547,10 @@ def run_steps(nsteps, dt, parallel, zones, nodes, bodies, springs, contacts, loa
     ----------
     zones : (zone_nodes, zone_dndx, zone_area, zone_lam, zone_mu, node_zone_ptr,
         node_zone_idx, zone_f, zone_in, zone_out); the last two are the row arrays of
-        :func:`dfem.kernels.zones.zone_forces_soa` (the serial path), ``zone_in`` with the
-        fixed rows filled from the four zone arrays before it.
+        :func:`dfem.kernels.zones.zone_forces_soa` (both paths), ``zone_in`` with the
+        fixed rows filled from the four zone arrays before it; ``zone_f`` (m, 6) is no
+        longer read (the parallel path wrote per-zone forces there until 2026-12-21; kept
+        for the tuple's layout and the checkpoints').
     nodes : (node_x, node_v, node_f, node_fc, node_fl, node_fe, node_mass, node_mode,
         node_vpres, node_rows, node_mass2); ``node_x``/``node_v``/forces cover all nodes
         (deformable then slaved), ``node_mass``/``node_mode``/``node_vpres`` the deformable
@@ -512,14 +580,15 @@ def run_steps(nsteps, dt, parallel, zones, nodes, bodies, springs, contacts, loa
         acc[E_SPRING] = interaction_forces(node_x, node_v, node_fc, springs, contacts)
         if seg_nodes.shape[0] > 0:
             pressure_forces(node_x, node_fl, seg_nodes, seg_pressure)
+        # strain energy, second-half books, unbalanced force are needed only after the
+        # step that ends this call:
+        # the last one, or one after which the contact layer asks for Python (its flag
+        # is raised in interaction_forces above). A guard stop (below) leaves them stale.
+        last = step == nsteps - 1 or contacts_pending(contacts)
         if parallel:
-            zones_and_nodes_par(zones, nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, acc)
+            zones_and_nodes_par(zones, nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, acc,
+                                last)
         else:
-            # strain energy, second-half books, unbalanced force are needed only after the
-            # step that ends this call:
-            # the last one, or one after which the contact layer asks for Python (its flag
-            # is raised in interaction_forces above). A guard stop (below) leaves them stale.
-            last = step == nsteps - 1 or contacts_pending(contacts)
             zones_and_nodes_ser(zones, nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, acc,
                                 last)
         bodies_update(bodies, node_x, node_v, node_fc, node_fl, node_fe, dt, dkind, alpha,

@@ -7,13 +7,9 @@ strain is taken in the rotated frame, ``eps = sym(R^T F) - I``, Hooke's law give
 corotated stress ``s``, and the nodal forces are rotated back,
 ``f_a = -A0 R s dN_a/dX``. A rigid rotation gives ``R^T F = I`` exactly, hence no stress.
 
-Every driver computes a zone with :func:`cst_forces` (inlined); two of them read the zone
-through :func:`zone_force_one`:
-
-* :func:`zone_forces_scatter` (serial) adds the forces straight into ``node_f``;
-* :func:`zone_forces_par` (``prange``) writes per-zone forces into ``zone_f``; the node
-  update then gathers them race-free through the node-to-zone CSR (``node_zone_ptr``,
-  ``node_zone_idx``), see :mod:`dfem.kernels.step`.
+Every driver computes a zone with :func:`cst_forces` (inlined);
+:func:`zone_forces_scatter` (serial, one loop; the reference of the tests) reads the zone
+through :func:`zone_force_one` and adds the forces straight into ``node_f``.
 
 The serial step loop uses :func:`zone_forces_soa`, the same arithmetic in three passes
 (gather the node coordinates into zone-major rows, compute every zone from contiguous rows,
@@ -25,13 +21,15 @@ is one of two 2D arrays (LLVM checks aliasing between them at run time, not betw
 separate arrays), and ``error_model="numpy"``, without which numba tests each float
 division for zero and raises, a branch that stops vectorisation (r = |p + iq| is zero only
 for a zone turned inside out by 180 degrees; the step's guard then stops on the non-finite
-energy).
+energy). The parallel step runs the first two passes on blocks of zones across the threads
+(:func:`zone_rows_range`); the node update then gathers the zone rows race-free through the
+node-to-zone CSR (``node_zone_ptr``, ``node_zone_idx``), see :mod:`dfem.kernels.step`.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 
 @njit(cache=True, inline="always")
@@ -114,38 +112,6 @@ def zone_forces_scatter(zone_nodes, zone_dndx, zone_area, zone_lam, zone_mu, nod
     return energy
 
 
-@njit(cache=True, parallel=True)
-def zone_forces_par(zone_nodes, zone_dndx, zone_area, zone_lam, zone_mu, node_x, zone_f):
-    """Parallel over zones: per-zone nodal forces into ``zone_f`` (m, 6) [N/m]; returns
-    strain energy [J/m]. Race-free: each zone writes only its own row."""
-    energy = 0.0
-    for e in prange(zone_nodes.shape[0]):
-        r = zone_force_one(e, zone_nodes, zone_dndx, zone_area, zone_lam, zone_mu, node_x)
-        for k in range(6):
-            zone_f[e, k] = r[k]
-        energy += r[6]
-    return energy
-
-
-@njit(cache=True, parallel=True)
-def gather_zone_forces(node_zone_ptr, node_zone_idx, zone_f, node_f):
-    """Parallel over nodes: ``node_f[i] = sum of zone_f`` entries listed for node ``i``.
-
-    ``node_zone_idx`` holds ``3*e + k`` (zone ``e``, local node ``k``); race-free because
-    each node writes only its own row.
-    """
-    zf = zone_f.reshape(-1, 2)
-    for i in prange(node_f.shape[0]):
-        fx = 0.0
-        fy = 0.0
-        for j in range(node_zone_ptr[i], node_zone_ptr[i + 1]):
-            k = node_zone_idx[j]
-            fx += zf[k, 0]
-            fy += zf[k, 1]
-        node_f[i, 0] = fx
-        node_f[i, 1] = fy
-
-
 #: rows of the ``zone_in`` array of :func:`zone_forces_soa`: 0-5 node coordinates (xa, ya,
 #: xb, yb, xc, yc), written every call; 6-11 ``zone_dndx``, 12 area, 13 lambda, 14 mu,
 #: filled by :func:`zone_soa_static`
@@ -163,15 +129,35 @@ def zone_soa_static(zone_dndx, zone_area, zone_lam, zone_mu, zone_in):
 
 
 @njit(cache=True, error_model="numpy")
-def _zone_rows(zin, zout):
-    """The middle pass of :func:`zone_forces_soa`: :func:`cst_forces` of every zone from its
-    row entries, into the rows of ``zout``."""
-    for e in range(zin.shape[1]):
+def zone_rows_range(zone_nodes, node_x, zin, zout, lo, hi, want_energy=True):
+    """The first two passes of :func:`zone_forces_soa` for zones ``lo`` to ``hi - 1``:
+    their coordinates gathered into rows 0-5 of ``zin``, then :func:`cst_forces` of each
+    from its rows into ``zout`` (the middle pass, vectorised); returns their strain energy
+    [J/m] summed in zone order (0.0 with ``want_energy`` False). The serial step runs it on
+    all zones, the parallel one (:func:`dfem.kernels.step.zones_and_nodes_par`) on blocks.
+    The loops run on unsigned indices: with a signed start numba guards every index
+    against wrap-around (negative indices), which keeps LLVM from vectorising."""
+    for e in range(np.uint64(lo), np.uint64(hi)):
+        a = zone_nodes[e, 0]
+        b = zone_nodes[e, 1]
+        c = zone_nodes[e, 2]
+        zin[0, e] = node_x[a, 0]
+        zin[1, e] = node_x[a, 1]
+        zin[2, e] = node_x[b, 0]
+        zin[3, e] = node_x[b, 1]
+        zin[4, e] = node_x[c, 0]
+        zin[5, e] = node_x[c, 1]
+    for e in range(np.uint64(lo), np.uint64(hi)):
         r = cst_forces(zin[0, e], zin[1, e], zin[2, e], zin[3, e], zin[4, e], zin[5, e],
                        zin[6, e], zin[7, e], zin[8, e], zin[9, e], zin[10, e], zin[11, e],
                        zin[12, e], zin[13, e], zin[14, e])
         for k in range(ZONE_OUT_ROWS):
             zout[k, e] = r[k]
+    energy = 0.0
+    if want_energy:
+        for e in range(np.uint64(lo), np.uint64(hi)):
+            energy += zout[6, e]
+    return energy
 
 
 @njit(cache=True)
@@ -183,17 +169,7 @@ def zone_forces_soa(zone_nodes, zone_in, zone_out, node_x, node_f, want_energy=T
     forces in zone order; returns the strain energy [J/m] (0.0 with ``want_energy`` False).
     """
     m = zone_nodes.shape[0]
-    for e in range(m):
-        a = zone_nodes[e, 0]
-        b = zone_nodes[e, 1]
-        c = zone_nodes[e, 2]
-        zone_in[0, e] = node_x[a, 0]
-        zone_in[1, e] = node_x[a, 1]
-        zone_in[2, e] = node_x[b, 0]
-        zone_in[3, e] = node_x[b, 1]
-        zone_in[4, e] = node_x[c, 0]
-        zone_in[5, e] = node_x[c, 1]
-    _zone_rows(zone_in, zone_out)
+    energy = zone_rows_range(zone_nodes, node_x, zone_in, zone_out, 0, m, want_energy)
     for i in range(node_f.shape[0]):
         node_f[i, 0] = 0.0
         node_f[i, 1] = 0.0
@@ -207,8 +183,4 @@ def zone_forces_soa(zone_nodes, zone_in, zone_out, node_x, node_f, want_energy=T
         node_f[b, 1] += zone_out[3, e]
         node_f[c, 0] += zone_out[4, e]
         node_f[c, 1] += zone_out[5, e]
-    energy = 0.0
-    if want_energy:
-        for e in range(m):
-            energy += zone_out[6, e]
     return energy
