@@ -117,10 +117,17 @@ def main():
         t1 = whole_cycle(lab, 5, 1)
         steps = max(10, int(BUDGET_S / max(t1, 1e-9)))
         parts.bare(2)
-        best = {"cycle_1t": np.inf, "cycle_2t": np.inf, "bare": np.inf, "detection": np.inf}
+        best = {"cycle_1t": np.inf, "cycle_2t": np.inf, "bare": np.inf, "detection": np.inf,
+                "zones": np.inf, "nodes": np.inf, "contacts": np.inf}
+        for f in (parts.zones, parts.nodes, parts.contact):
+            f(2)  # compile / warm
         for _ in range(ROUNDS):
             best["cycle_1t"] = min(best["cycle_1t"], whole_cycle(lab, steps, 1))
             best["bare"] = min(best["bare"], parts.bare(steps) / steps)
+            # the serial step's parts, each alone (cycle_parts.Parts), to see which grows
+            for k, f in (("zones", parts.zones), ("nodes", parts.nodes),
+                         ("contacts", parts.contact)):
+                best[k] = min(best[k], f(steps) / steps)
             if two:
                 best["cycle_2t"] = min(best["cycle_2t"], whole_cycle(lab, steps, 2))
             best["detection"] = min(best["detection"], parts.detection())
@@ -136,6 +143,9 @@ def main():
             "us_per_cycle_1t": 1e6 * best["cycle_1t"],
             "detection_ms_per_rebuild": 1e3 * best["detection"],
             "detection_ns_per_zone": 1e9 * best["detection"] / nz,
+            "parts_ns_per_zone_cycle": {k: 1e9 * best[k] / nz
+                                        for k in ("zones", "nodes", "contacts")},
+            "contacts_ns_per_contact_cycle": 1e9 * best["contacts"] / max(1, lab.contacts.count),
         }
         if two:
             row["speedup_2t"] = best["cycle_1t"] / best["cycle_2t"]
@@ -174,6 +184,15 @@ BEGIN, END = "<!-- bench_scaling:begin -->", "<!-- bench_scaling:end -->"
 HEADING = "## Cost against model size (issue 8)"
 
 
+def _parts(r: dict) -> str:
+    """The parts columns of a size row ("n/a" for JSON written before they existed)."""
+    p = r.get("parts_ns_per_zone_cycle")
+    if p is None:
+        return "n/a | n/a | "
+    return (f"{p['zones']:.1f} / {p['nodes']:.1f} / {p['contacts']:.1f} | "
+            f"{r['contacts_ns_per_contact_cycle']:.1f} | ")
+
+
 def write_table(res: dict) -> None:
     mach = res["machine"]
     lines = [BEGIN, "",
@@ -182,9 +201,10 @@ def write_table(res: dict) -> None:
              f"end {mach['load_average_start'][0]:.2f} / {mach['load_average_end'][0]:.2f}; "
              f"{res['total_s']:.0f} s in all).", "",
              "| specimen [m] | blocks | zones | contacts | ns/zone-cycle, 1 thread | "
-             "2 threads | speed-up | bare kernel | all-in / bare | one rebuild [ms] | "
-             "detection share |",
-             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             "2 threads | speed-up | bare kernel | all-in / bare | parts, 1 thread: zones / "
+             "nodes / contacts [ns per zone-cycle] | contacts [ns per contact-cycle] | "
+             "one rebuild [ms] | detection share |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in res["sizes"]:
         two = r.get("ns_per_zone_cycle_2t")
         two_s = "n/a" if two is None else (f"{two:.1f}" + ("" if r["parallel_kernels_2t"]
@@ -194,7 +214,8 @@ def write_table(res: dict) -> None:
             f"| {r['width_m']:.3g} x {r['height_m']:.3g} | {r['blocks']:,} | {r['zones']:,} | "
             f"{r['contacts']:,} | {r['ns_per_zone_cycle_1t']:.1f} | {two_s} | "
             f"{r.get('speedup_2t', float('nan')):.2f} | {r['bare_ns_per_zone_cycle']:.1f} | "
-            f"{r['over_bare']:.2f} | {r['detection_ms_per_rebuild']:.2f} | "
+            f"{r['over_bare']:.2f} | " + _parts(r) +
+            f"{r['detection_ms_per_rebuild']:.2f} | "
             + ("n/a" if share is None else f"{100 * share:.2f} %") + " |")
     k = res["cycles_per_rebuild"]
     # worst case: a rebuild after every chunk of 100 cycles (the most run_with_contacts can

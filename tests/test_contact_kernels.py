@@ -14,8 +14,8 @@ LAW = ContactLaw(name="flaw", normal_stiffness=1e10, shear_stiffness=5e9, cohesi
                  friction_angle=30.0, tensile_strength=5e4)
 
 
-def _moving(seed=0):
-    mesh = stacked(0.1, 0.1, 5, 2, rows=3)
+def _moving(seed=0, nx=5, rows=3):
+    mesh = stacked(0.1, 0.1, nx, 2, rows=rows)
     b = ModelBuilder()
     r = b.add_blocks(mesh, ROCK)
     model = b.finalize()
@@ -53,7 +53,8 @@ def test_serial_row_pass_is_bit_identical_to_the_per_contact_update():
     (contact_one). Same operations, so the same bits: exact equality, no tolerance."""
     out = []
     for par in (False, True):
-        model, c, st = _moving(2)
+        model, c, st = _moving(2, nx=60, rows=10)  # 9 interfaces of 60 cells
+        assert c.count > 2 * kc.CONTACT_BLOCK  # several blocks of the pre-pass
         c.set_run(1e-4, parallel=par)
         fc = np.zeros_like(st.node_x)
         for _ in range(3):  # the contacts' history (tau, bonds) carries from step to step

@@ -225,9 +225,10 @@ class Contacts:
         self.cm = np.zeros((cap, 3), np.int8)
         self.cside = np.zeros(cap, np.int8)
         self.cfo = np.zeros((cap, 2))
-        # scratch rows of the vectorised first projection (kc.contact_rows): no history
-        self.crow_in = np.zeros((12, cap))
-        self.crow_out = np.zeros((6, cap))
+        # scratch rows of the vectorised first projection (kc.contact_rows), one block of
+        # contacts at a time: no history
+        self.crow_in = np.zeros((12, kc.CONTACT_BLOCK))
+        self.crow_out = np.zeros((6, kc.CONTACT_BLOCK))
 
     @property
     def capacity(self) -> int:

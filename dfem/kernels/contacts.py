@@ -215,33 +215,40 @@ def contact_one(c, node_x, node_v, edge_nodes, edge_next, edge_prev, node_bwd, n
                             cfo, dt)
 
 
+#: contacts per block of the serial contact pass: the pre-pass rows of one block (18 rows
+#: of CONTACT_BLOCK doubles, 72 kB) stay in the cache between the pre-pass and the contact
+#: loop. Not a power of two: rows 4,096 bytes apart would share the same L1 cache sets.
+CONTACT_BLOCK = 500
+
+
 @njit(cache=True, error_model="numpy")
-def contact_rows(n, node_x, node_v, edge_nodes, ci, dt, rin, rout):
-    """The first projection of every contact point on its stored edge, at once: rows
-    ``rout`` (6, cap) = xi, tx, ty, length of :func:`_proj`, the gap and the shear
-    increment dus that :func:`contact_one_from` forms when the point stays on that edge
-    (the same operations, so the same values), through the gathered coordinates and
-    velocities ``rin`` (12, cap). Gather and compute are separate loops so that the compute
-    vectorises (AVX2); in the contact loop the projection's square root and three divisions
-    sat on each contact's critical path."""
-    for c in range(n):
+def contact_rows(lo, hi, node_x, node_v, edge_nodes, ci, dt, rin, rout):
+    """The first projection of contact points ``lo`` to ``hi - 1`` on their stored edges,
+    at once: rows ``rout`` (6, CONTACT_BLOCK), column ``c - lo`` = xi, tx, ty, length of
+    :func:`_proj`, the gap and the shear increment dus that :func:`contact_one_from` forms
+    when the point stays on that edge (the same operations, so the same values), through
+    the gathered coordinates and velocities ``rin`` (12, CONTACT_BLOCK). Gather and compute
+    are separate loops so that the compute vectorises (AVX2); in the contact loop the
+    projection's square root and three divisions sat on each contact's critical path."""
+    for k in range(hi - lo):
+        c = lo + k
         i = ci[c, CI_NODE]
         e = ci[c, CI_EDGE]
         p = edge_nodes[e, 0]
         q = edge_nodes[e, 1]
-        rin[0, c] = node_x[i, 0]
-        rin[1, c] = node_x[i, 1]
-        rin[2, c] = node_x[p, 0]
-        rin[3, c] = node_x[p, 1]
-        rin[4, c] = node_x[q, 0]
-        rin[5, c] = node_x[q, 1]
-        rin[6, c] = node_v[i, 0]
-        rin[7, c] = node_v[i, 1]
-        rin[8, c] = node_v[p, 0]
-        rin[9, c] = node_v[p, 1]
-        rin[10, c] = node_v[q, 0]
-        rin[11, c] = node_v[q, 1]
-    for c in range(n):
+        rin[0, k] = node_x[i, 0]
+        rin[1, k] = node_x[i, 1]
+        rin[2, k] = node_x[p, 0]
+        rin[3, k] = node_x[p, 1]
+        rin[4, k] = node_x[q, 0]
+        rin[5, k] = node_x[q, 1]
+        rin[6, k] = node_v[i, 0]
+        rin[7, k] = node_v[i, 1]
+        rin[8, k] = node_v[p, 0]
+        rin[9, k] = node_v[p, 1]
+        rin[10, k] = node_v[q, 0]
+        rin[11, k] = node_v[q, 1]
+    for c in range(hi - lo):
         x = rin[0, c]
         y = rin[1, c]
         px = rin[2, c]
@@ -387,17 +394,21 @@ def contact_forces_ser(n, node_x, node_v, node_fc, edges, ci, cp, cs, cm, cside,
     :func:`scatter_contact_forces` fused into the same loop (same order of additions into
     ``node_fc``, so the same numbers); returns the same tuple. The scatter takes the
     node, edge nodes, xi and force from :func:`contact_one` (the values it stores).
-    The first projection of every contact is formed beforehand, vectorised
-    (:func:`contact_rows` into the scratch rows ``rin``, ``rout``)."""
+    The first projection of every contact is formed beforehand, vectorised, a block of
+    CONTACT_BLOCK contacts at a time (:func:`contact_rows` into the scratch rows ``rin``,
+    ``rout``)."""
     nt = 0
     nsh = 0
     w = 0.0
     nl = 0
     edge_nodes, edge_next, edge_prev, node_bwd, node_fwd = edges
-    contact_rows(n, node_x, node_v, edge_nodes, ci, dt, rin, rout)
     for c in range(n):
+        k = c % CONTACT_BLOCK
+        if k == 0:
+            contact_rows(c, min(c + CONTACT_BLOCK, n), node_x, node_v, edge_nodes, ci, dt, rin,
+                         rout)
         ev, d, lost, i, p, q, s, fx, fy = contact_one_from(
-            c, rout[0, c], rout[1, c], rout[2, c], rout[3, c], rout[4, c], rout[5, c], True,
+            c, rout[0, k], rout[1, k], rout[2, k], rout[3, k], rout[4, k], rout[5, k], True,
             node_x, node_v, edge_nodes, edge_next, edge_prev, node_bwd, node_fwd, ci, cp, cs,
             cm, cside, cfo, dt)
         w += d
@@ -468,9 +479,9 @@ def contact_step(node_x, node_v, node_fc, contacts):
     """THE per-step contact call (slot of :func:`dfem.kernels.interactions.interaction_forces`).
 
     ``contacts = (ci, cp, cs, cm, cside, cfo, edge_nodes, edge_next, edge_prev, node_bwd,
-    node_fwd, x_ref, bnodes, params, ctr, rin, rout)`` (the last two: scratch rows (12, cap)
-    and (6, cap) of :func:`contact_rows`). Updates all contacts, adds their forces into
-    ``node_fc``, books
+    node_fwd, x_ref, bnodes, params, ctr, rin, rout)`` (the last two: scratch rows
+    (12, CONTACT_BLOCK) and (6, CONTACT_BLOCK) of :func:`contact_rows`). Updates all
+    contacts, adds their forces into ``node_fc``, books
     failures and dissipated energy, and raises ``ctr[C_FLAG]`` when a boundary node has
     moved more than half the skin since the last broad-phase rebuild (the caller then ends
     the chunk and :meth:`dfem.contact.state.Contacts.refresh` rebuilds). Returns nothing:
