@@ -174,7 +174,7 @@ class Parts:
         z = args[0]
         f = np.zeros_like(st.node_x)
         t0 = time.perf_counter()
-        rep_zones(n, z[0], z[8], z[9], st.node_x, f)
+        rep_zones(n, z[0], z[7], z[8], st.node_x, f)
         return time.perf_counter() - t0
 
     def nodes(self, n):

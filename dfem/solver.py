@@ -117,7 +117,6 @@ class Solver:
         self._rows: dict = {}
         self.acc = np.zeros(ks.ENERGY_SIZE)
         self.energy0: float | None = None
-        self._zone_f = np.zeros((model.zone_count, 6))
         # arrays derived from the model's zones and from node_mass for the vectorised
         # passes (zone rows, per-DOF mass): built by _derived when what they come from is a
         # different object, not at every _kernel_args call
@@ -346,7 +345,7 @@ class Solver:
         m = self.model
         self._derived()
         zones = (m.zone_nodes, m.zone_dndx, m.zone_area, m.zone_lam, m.zone_mu,
-                 m.node_zone_ptr, m.node_zone_idx, self._zone_f, self._zone_in, self._zone_out)
+                 m.node_zone_ptr, m.node_zone_idx, self._zone_in, self._zone_out)
         n = m.node_count
         if not hasattr(self, "_work") or self._work[0].shape[0] != n:
             self._work = (np.zeros((n, 2)), np.zeros((n, 2)))

@@ -136,9 +136,15 @@ def test_parallel_blocked_step_with_contacts_equals_serial(monkeypatch):
     (u1, e1, sn1), (u2, e2, sn2) = out
     scale = np.abs(u1).max()
     assert scale > 0
-    # round-off of reordered sums, grown over 400 steps: 1e-9 of the largest displacement
-    # leaves six orders of magnitude between it and any real difference
+    # the node forces are added in the same order on both paths (measured: equal to the
+    # bit); 1e-9 of the largest displacement allows a reordered sum's round-off grown over
+    # 400 steps and still leaves six orders of magnitude below any real difference
     assert np.abs(u1 - u2).max() < 1e-9 * scale
+    # the books are summed per block on two threads: round-off of a reordered sum of
+    # ~3,800 terms is ~1e-12 relative (measured 9e-16); 1e-9 as for the positions
     for k in ("strain", "kinetic", "damping_work", "external_work"):
         assert e1[k] == pytest.approx(e2[k], rel=1e-9, abs=1e-12 * abs(e1["strain"]))
-    assert np.allclose(sn1, sn2, rtol=1e-7, atol=1e-9 * np.abs(sn1).max())
+    # sn = -kn un, and a gap is a difference of two nodes' positions projected on a unit
+    # normal: its error is at most twice theirs, so sn may differ by 2 kn x the position
+    # tolerance (measured: equal to the bit)
+    assert np.abs(sn1 - sn2).max() <= 2 * LAW.normal_stiffness * 1e-9 * scale

@@ -68,7 +68,6 @@ def save_checkpoint(outdir, lab, *, rows, loop_end, wall_time, frames=None) -> P
     st, sv, ct = lab.state, lab.solver, lab.contacts
     arrays = {f"state_{k}": getattr(st, k) for k in _STATE}
     arrays["solver_acc"] = sv.acc
-    arrays["solver_zone_f"] = sv._zone_f
     arrays["solver_node_mass"] = sv.node_mass
     arrays["solver_servo"] = sv._servo
     if hasattr(sv, "_work"):
@@ -165,7 +164,6 @@ def restore_checkpoint(lab, header: dict, arrays: dict, frames=None) -> dict:
     st.step = int(header["step"])
     st.time = float(header["time"])
     sv.acc[...] = arrays["solver_acc"]
-    sv._zone_f[...] = arrays["solver_zone_f"]
     sv.node_mass = np.array(arrays["solver_node_mass"])
     sv._servo = np.array(arrays["solver_servo"])
     if "solver_work0" in arrays:

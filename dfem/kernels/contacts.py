@@ -74,15 +74,39 @@ COLLINEAR_SIN = 0.02
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def _proj_pts(x, y, px, py, qx, qy):
+    """(xi, tx, ty, length) of the projection of (x, y) on the segment from (px, py) to
+    (qx, qy): THE projection of the contact kernels (:func:`_proj`, :func:`contact_rows`)."""
+    dx = qx - px
+    dy = qy - py
+    ln = np.sqrt(dx * dx + dy * dy)
+    s = ((x - px) * dx + (y - py) * dy) / (ln * ln)
+    return s, dx / ln, dy / ln, ln
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def _proj(x, y, e, edge_nodes, node_x):
     """(xi, tx, ty, length) of the projection of (x, y) on edge e."""
     p = edge_nodes[e, 0]
     q = edge_nodes[e, 1]
-    dx = node_x[q, 0] - node_x[p, 0]
-    dy = node_x[q, 1] - node_x[p, 1]
-    ln = np.sqrt(dx * dx + dy * dy)
-    s = ((x - node_x[p, 0]) * dx + (y - node_x[p, 1]) * dy) / (ln * ln)
-    return s, dx / ln, dy / ln, ln
+    return _proj_pts(x, y, node_x[p, 0], node_x[p, 1], node_x[q, 0], node_x[q, 1])
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _gap(x, y, px, py, tx, ty):
+    """Signed distance [m] of (x, y) from the line through (px, py) with unit tangent
+    (tx, ty), positive on the outward side of a counter-clockwise block: normal (ty, -tx)."""
+    return (x - px) * ty - (y - py) * tx
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _slip(vix, viy, vpx, vpy, vqx, vqy, s, tx, ty, dt):
+    """Shear displacement increment [m] of a step: the node's velocity relative to the
+    edge point at xi ``s`` (edge end velocities interpolated), along the tangent, times dt."""
+    r = 1.0 - s
+    vrx = vix - r * vpx - s * vqx
+    vry = viy - r * vpy - s * vqy
+    return (vrx * tx + vry * ty) * dt
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -146,7 +170,7 @@ def vertex_switch(i, x, y, e, s, tx, ty, sides, node_x, edge_nodes, edge_next, e
     if s2 < -ROUND_FRAC or s2 > 1.0 + ROUND_FRAC:
         return e
     p = edge_nodes[en, 0]
-    gap2 = (x - node_x[p, 0]) * ty2 - (y - node_x[p, 1]) * tx2
+    gap2 = _gap(x, y, node_x[p, 0], node_x[p, 1], tx2, ty2)
     if gap2 < -VERTEX_FRAC * ln2:
         return e
     dx = 0.0
@@ -197,7 +221,7 @@ def exit_switch(x, y, e, s, gap, ln, node_x, edge_nodes, edge_next, edge_prev):
     if s2 < 0.0 or s2 > 1.0:
         return e
     p2 = edge_nodes[en, 0]
-    gap2 = (x - node_x[p2, 0]) * ty2 - (y - node_x[p2, 1]) * tx2
+    gap2 = _gap(x, y, node_x[p2, 0], node_x[p2, 1], tx2, ty2)
     if gap2 < 0.0 and -gap2 < -gap - EXIT_MARGIN * ln:
         return en
     return e
@@ -248,26 +272,17 @@ def contact_rows(lo, hi, node_x, node_v, edge_nodes, ci, dt, rin, rout):
         rin[9, k] = node_v[p, 1]
         rin[10, k] = node_v[q, 0]
         rin[11, k] = node_v[q, 1]
-    for c in range(hi - lo):
-        x = rin[0, c]
-        y = rin[1, c]
-        px = rin[2, c]
-        py = rin[3, c]
-        dx = rin[4, c] - px
-        dy = rin[5, c] - py
-        ln = np.sqrt(dx * dx + dy * dy)
-        s = ((x - px) * dx + (y - py) * dy) / (ln * ln)
-        tx = dx / ln
-        ty = dy / ln
-        rout[0, c] = s
-        rout[1, c] = tx
-        rout[2, c] = ty
-        rout[3, c] = ln
-        rout[4, c] = (x - px) * ty - (y - py) * tx
-        r = 1.0 - s
-        vrx = rin[6, c] - r * rin[8, c] - s * rin[10, c]
-        vry = rin[7, c] - r * rin[9, c] - s * rin[11, c]
-        rout[5, c] = (vrx * tx + vry * ty) * dt
+    for k in range(hi - lo):
+        x = rin[0, k]
+        y = rin[1, k]
+        s, tx, ty, ln = _proj_pts(x, y, rin[2, k], rin[3, k], rin[4, k], rin[5, k])
+        rout[0, k] = s
+        rout[1, k] = tx
+        rout[2, k] = ty
+        rout[3, k] = ln
+        rout[4, k] = _gap(x, y, rin[2, k], rin[3, k], tx, ty)
+        rout[5, k] = _slip(rin[6, k], rin[7, k], rin[8, k], rin[9, k], rin[10, k], rin[11, k],
+                           s, tx, ty, dt)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -303,7 +318,7 @@ def contact_one_from(c, s0, tx0, ty0, ln0, gap0, dus0, pre, node_x, node_v, edge
     if pre and e == e0:
         gap = gap0
     else:
-        gap = (x - node_x[p, 0]) * ty - (y - node_x[p, 1]) * tx
+        gap = _gap(x, y, node_x[p, 0], node_x[p, 1], tx, ty)
     # inside a corner (exit_switch), tried only where it can apply: most points are far
     # from a vertex compared with their depth
     if bonded0 == 0 and gap < 0.0 and min(s, 1.0 - s) * ln <= EXIT_REACH * -gap:
@@ -312,7 +327,7 @@ def contact_one_from(c, s0, tx0, ty0, ln0, gap0, dus0, pre, node_x, node_v, edge
             e, s, beyond, tx, ty, ln = track_edge(x, y, e2, edge_nodes, edge_next, edge_prev,
                                                   node_x, 0)
             p = edge_nodes[e, 0]
-            gap = (x - node_x[p, 0]) * ty - (y - node_x[p, 1]) * tx
+            gap = _gap(x, y, node_x[p, 0], node_x[p, 1], tx, ty)
     ci[c, CI_EDGE] = e
     q = edge_nodes[e, 1]
     lost = 0
@@ -328,10 +343,8 @@ def contact_one_from(c, s0, tx0, ty0, ln0, gap0, dus0, pre, node_x, node_v, edge
     if pre and e == e0 and s == s0:
         dus = dus0
     else:
-        r = 1.0 - s
-        vrx = node_v[i, 0] - r * node_v[p, 0] - s * node_v[q, 0]
-        vry = node_v[i, 1] - r * node_v[p, 1] - s * node_v[q, 1]
-        dus = (vrx * tx + vry * ty) * dt
+        dus = _slip(node_v[i, 0], node_v[i, 1], node_v[p, 0], node_v[p, 1], node_v[q, 0],
+                    node_v[q, 1], s, tx, ty, dt)
     un = gap + cp[c, CP_GAP0]
     sn, tau, bonded, mode, event, diss = coulomb_update(
         un, dus, cs[c, CS_TAU], cm[c, CM_BONDED], cp[c, CP_KN], cp[c, CP_KS], cp[c, CP_C],

@@ -170,27 +170,30 @@ def zones_and_nodes_par(zones, nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, a
 
     Zones in blocks of PAR_ZONE_BLOCK across the threads, each block through the serial
     path's vectorised passes (:func:`dfem.kernels.zones.zone_rows_range`) into the zone
-    rows ``zones[9]``; nodes in blocks of PAR_NODE_BLOCK, each through the vectorised flat
+    rows ``zones[8]``; nodes in blocks of PAR_NODE_BLOCK, each through the vectorised flat
     DOF update and the books of :func:`nodes_vec` when that applies (local damping,
     contacts, no follower loads, not the ``last`` step of a call), else node by node
     (:func:`node_update_one`). Per node the zone forces are added in CSR order and the
-    books summed per block, so the numbers agree with the serial path to round-off, not
-    to the bit (``tests/test_mechanics_core.py``)."""
+    books summed per block: the positions agree with the serial path's (the same forces
+    in the same order), the books to round-off (``tests/test_mechanics_inputs.py``,
+    ``tests/test_contact_kernels.py``). As there, the strain energy is summed on the
+    ``last`` step only."""
     zone_nodes = zones[0]
     nz_ptr = zones[5]
     nz_idx = zones[6]
-    zin = zones[8]
-    zout = zones[9]
+    zin = zones[7]
+    zout = zones[8]
     node_x, node_v, node_f, node_fc, node_fl, node_fe, node_mass, node_mode, node_vpres = nodes[:9]
     m = zone_nodes.shape[0]
     es = 0.0
     for b in prange((m + PAR_ZONE_BLOCK - 1) // PAR_ZONE_BLOCK):
         lo = b * PAR_ZONE_BLOCK
-        es += zone_rows_range(zone_nodes, node_x, zin, zout, lo, min(lo + PAR_ZONE_BLOCK, m))
+        es += zone_rows_range(zone_nodes, node_x, zin, zout, lo, min(lo + PAR_ZONE_BLOCK, m),
+                              last)
     acc[E_STRAIN] = es
     n_def = node_mass.shape[0]
-    nb = (n_def + PAR_NODE_BLOCK - 1) // PAR_NODE_BLOCK
-    if not last and dkind == DAMP_LOCAL and use_fc and not use_fl:
+    if _flat_applies(dkind, use_fc, use_fl, last):
+        nb = (n_def + PAR_NODE_BLOCK - 1) // PAR_NODE_BLOCK
         keh = 0.0
         ke = 0.0
         w0 = 0.0
@@ -347,6 +350,15 @@ def _nodes_flat(nodes, dt, alpha, lo, hi):
         rows[4, k] = b[3]
 
 
+@njit(cache=True, inline="always")
+def _flat_applies(dkind, use_fc, use_fl, last):
+    """True when a step's node update may take the flat vectorised form
+    (:func:`_nodes_flat` and :func:`_node_books`): local damping, interaction forces, no
+    follower loads, and not the ``last`` step of a ``run_steps`` call (which also needs the
+    unbalanced force and the second-half books)."""
+    return not last and dkind == DAMP_LOCAL and use_fc and not use_fl
+
+
 @njit(cache=True, error_model="numpy")
 def nodes_vec(nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, last, acc):
     """:func:`nodes_ser`, to the bit, in two passes where it can: the vectorised flat DOF
@@ -356,7 +368,7 @@ def nodes_vec(nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, last, acc):
     ``run_steps`` call (which also needs the unbalanced force and the second-half books);
     every other step is :func:`nodes_ser`. ``nodes[9]`` (5, 2 n) and ``nodes[10]`` (2 n,),
     the per-DOF mass, are the arrays of the flat pass (:class:`dfem.solver.Solver`)."""
-    if last or dkind != DAMP_LOCAL or not use_fc or use_fl:
+    if not _flat_applies(dkind, use_fc, use_fl, last):
         nodes_ser(nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, last, acc)
         return
     _nodes_flat(nodes, dt, alpha, 0, nodes[10].shape[0])
@@ -401,8 +413,8 @@ def zones_and_nodes_ser(zones, nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, a
     Two separate compiled loops: the node loop in the same function as the zone call ran
     ~15 % slower on the direct shear specimen (benchmarks/bench_cycle.py)."""
     zone_nodes = zones[0]
-    zone_in = zones[8]
-    zone_out = zones[9]
+    zone_in = zones[7]
+    zone_out = zones[8]
     node_x = nodes[0]
     node_f = nodes[2]
     acc[E_STRAIN] = zone_forces_soa(zone_nodes, zone_in, zone_out, node_x, node_f, last)
@@ -546,11 +558,9 @@ def run_steps(nsteps, dt, parallel, zones, nodes, bodies, springs, contacts, loa
     Parameters
     ----------
     zones : (zone_nodes, zone_dndx, zone_area, zone_lam, zone_mu, node_zone_ptr,
-        node_zone_idx, zone_f, zone_in, zone_out); the last two are the row arrays of
+        node_zone_idx, zone_in, zone_out); the last two are the row arrays of
         :func:`dfem.kernels.zones.zone_forces_soa` (both paths), ``zone_in`` with the
-        fixed rows filled from the four zone arrays before it; ``zone_f`` (m, 6) is no
-        longer read (the parallel path wrote per-zone forces there until 2026-12-21; kept
-        for the tuple's layout and the checkpoints').
+        fixed rows filled from the four zone arrays before it.
     nodes : (node_x, node_v, node_f, node_fc, node_fl, node_fe, node_mass, node_mode,
         node_vpres, node_rows, node_mass2); ``node_x``/``node_v``/forces cover all nodes
         (deformable then slaved), ``node_mass``/``node_mode``/``node_vpres`` the deformable
