@@ -61,9 +61,7 @@ def main(argv=None) -> dict:
     run_with_contacts(lab.solver, lab.state, lab.contacts, 3000, chunk=100)
     m = lab.model
     x = np.array(lab.state.node_x)
-    zin = np.zeros((kz.ZONE_IN_ROWS, m.zone_count))
-    zout = np.zeros((kz.ZONE_OUT_ROWS, m.zone_count))
-    kz.zone_soa_static(m.zone_dndx, m.zone_area, m.zone_lam, m.zone_mu, zin)
+    zin, zout = kz.zone_soa_arrays(m.zone_dndx, m.zone_area, m.zone_lam, m.zone_mu)
     zargs = (m.zone_nodes, m.zone_dndx, m.zone_area, m.zone_lam, m.zone_mu)
     f1, f2 = np.zeros_like(x), np.zeros_like(x)
     e1 = _rep_scalar(1, *zargs, x, f1)

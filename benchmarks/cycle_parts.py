@@ -126,7 +126,7 @@ def bare_kernel_vec(nsteps, dt, tri, zin, zout, mass2, x, v, f, free, alpha):
     (:func:`dfem.kernels.zones.zone_forces_soa`, without the strain energy), then a
     branch-free node update with local damping. Nothing else: no energies, contacts, bodies
     or prescribed velocities. ``zin`` holds the zones' fixed rows
-    (:func:`dfem.kernels.zones.zone_soa_static`)."""
+    (:func:`dfem.kernels.zones.zone_soa_arrays`)."""
     for _ in range(nsteps):
         zone_forces_soa(tri, zin, zout, x, f, False)
         _bare_nodes(dt, mass2, free, x, v, f, alpha)
@@ -135,10 +135,7 @@ def bare_kernel_vec(nsteps, dt, tri, zin, zout, mass2, x, v, f, free, alpha):
 def bare_vec_args(zone_nodes, zone_dndx, zone_area, zone_lam, zone_mu, fixed, node_mass):
     """(tri, zin, zout, mass2, free) for :func:`bare_kernel_vec` from a model's zone arrays,
     a per-node fixed flag and the node masses."""
-    m = zone_nodes.shape[0]
-    zin = np.zeros((kz.ZONE_IN_ROWS, m))
-    zout = np.zeros((kz.ZONE_OUT_ROWS, m))
-    kz.zone_soa_static(zone_dndx, zone_area, zone_lam, zone_mu, zin)
+    zin, zout = kz.zone_soa_arrays(zone_dndx, zone_area, zone_lam, zone_mu)
     free = np.repeat(np.where(np.asarray(fixed), 0.0, 1.0), 2)
     mass2 = np.repeat(np.asarray(node_mass, dtype=float), 2)
     return np.ascontiguousarray(zone_nodes), zin, zout, mass2, free

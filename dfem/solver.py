@@ -333,9 +333,8 @@ class Solver:
         if len(src) == len(self._derived_src) and all(
                 a is b for a, b in zip(src, self._derived_src, strict=True)):
             return
-        self._zone_in = np.zeros((kz.ZONE_IN_ROWS, m.zone_count))
-        self._zone_out = np.zeros((kz.ZONE_OUT_ROWS, m.zone_count))
-        kz.zone_soa_static(m.zone_dndx, m.zone_area, m.zone_lam, m.zone_mu, self._zone_in)
+        self._zone_in, self._zone_out = kz.zone_soa_arrays(m.zone_dndx, m.zone_area,
+                                                           m.zone_lam, m.zone_mu)
         # the mass of each deformable DOF (x, y side by side) and the node pass's scratch
         self._node_mass2 = np.repeat(np.asarray(self.node_mass, dtype=float), 2)
         self._node_rows = np.zeros((5, self._node_mass2.shape[0]))

@@ -175,9 +175,7 @@ def test_vectorised_zone_kernel_is_bit_identical():
     f1, f2 = np.zeros_like(x), np.zeros_like(x)
     e1 = kz.zone_forces_scatter(m.zone_nodes, m.zone_dndx, m.zone_area, m.zone_lam, m.zone_mu,
                                 x, f1)
-    zin = np.zeros((kz.ZONE_IN_ROWS, m.zone_count))
-    zout = np.zeros((kz.ZONE_OUT_ROWS, m.zone_count))
-    kz.zone_soa_static(m.zone_dndx, m.zone_area, m.zone_lam, m.zone_mu, zin)
+    zin, zout = kz.zone_soa_arrays(m.zone_dndx, m.zone_area, m.zone_lam, m.zone_mu)
     e2 = kz.zone_forces_soa(m.zone_nodes, zin, zout, x, f2)
     assert np.array_equal(f1, f2) and e1 == e2
     assert np.abs(f1).max() > 0.0

@@ -114,18 +114,23 @@ def zone_forces_scatter(zone_nodes, zone_dndx, zone_area, zone_lam, zone_mu, nod
 
 #: rows of the ``zone_in`` array of :func:`zone_forces_soa`: 0-5 node coordinates (xa, ya,
 #: xb, yb, xc, yc), written every call; 6-11 ``zone_dndx``, 12 area, 13 lambda, 14 mu,
-#: filled by :func:`zone_soa_static`
+#: filled by :func:`zone_soa_arrays`
 ZONE_IN_ROWS = 15
 #: rows of ``zone_out``: the six nodal forces then the strain energy
 ZONE_OUT_ROWS = 7
 
 
-def zone_soa_static(zone_dndx, zone_area, zone_lam, zone_mu, zone_in):
-    """Copy the zones' fixed data into rows 6-14 of ``zone_in`` (15, m)."""
+def zone_soa_arrays(zone_dndx, zone_area, zone_lam, zone_mu):
+    """``(zone_in, zone_out)`` for :func:`zone_forces_soa` and :func:`zone_rows_range`:
+    ``zone_in`` (15, m) with the zones' fixed data in rows 6-14 (rows 0-5 scratch),
+    ``zone_out`` (7, m) scratch."""
+    m = np.asarray(zone_area).shape[0]
+    zone_in = np.zeros((ZONE_IN_ROWS, m))
     zone_in[6:12] = np.asarray(zone_dndx).T
     zone_in[12] = zone_area
     zone_in[13] = zone_lam
     zone_in[14] = zone_mu
+    return zone_in, np.zeros((ZONE_OUT_ROWS, m))
 
 
 @njit(cache=True, error_model="numpy")
@@ -164,7 +169,7 @@ def zone_rows_range(zone_nodes, node_x, zin, zout, lo, hi, want_energy=True):
 def zone_forces_soa(zone_nodes, zone_in, zone_out, node_x, node_f, want_energy=True):
     """Serial, vectorised: the result of :func:`zone_forces_scatter` to the bit.
 
-    ``zone_in`` (15, m) holds the zones' fixed data in rows 6-14 (:func:`zone_soa_static`);
+    ``zone_in`` (15, m) holds the zones' fixed data in rows 6-14 (:func:`zone_soa_arrays`);
     rows 0-5 and ``zone_out`` (7, m) are scratch. Zeroes ``node_f`` and adds every zone's
     forces in zone order; returns the strain energy [J/m] (0.0 with ``want_energy`` False).
     """
