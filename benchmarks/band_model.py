@@ -5,7 +5,9 @@ core; not part of ``make bench``). Options: ``--normal-stress 0.3e6,1.2e6,2.4e6`
 ``--k 0.5,0``, ``--settings voronoi:0.5:2,...`` (each ``OUTER:BAND:FACTOR``: the
 ``tessellation.outer`` mode -- ``whole`` blocks outside the band or the ``voronoi`` blocks
 kept there and only zoned coarser --, the band width as a fraction of the specimen height H
-and ``mesh.outer_zone_size`` as a multiple of ``mesh.zone_size``), ``--seeds 1``,
+and ``mesh.outer_zone_size`` as a multiple of ``mesh.zone_size``; then optionally
+``:EDGE`` (``tessellation.outer_edge_length`` / ``edge_length``) and ``:gG``
+(``mesh.grading`` = G)), ``--seeds 1``,
 ``--repeat N`` (run each case N times and keep the shortest loop time: the machine is
 shared, the peak is deterministic and checked equal), ``--out DIR`` (run folders; default a
 temporary one).
@@ -105,7 +107,10 @@ def main(argv=None) -> dict:
                 cases.append((tag, "full", None, None, common, None))
                 for item in [x.strip() for x in a.settings.split(",") if x.strip()]:
                     # kind:band width/H:outer zone factor[:coarse block edge factor]
-                    mode, bw, ox, *ef = item.split(":")
+                    # [:gGRADING] (mesh.grading, e.g. g0.5)
+                    mode, bw, ox, *rest = item.split(":")
+                    grading = [float(x[1:]) for x in rest if x.startswith("g")]
+                    ef = [x for x in rest if not x.startswith("g")]
                     bw, ox = float(bw), float(ox)
                     sets = common + [f"tessellation.band_width={bw * H:.6g}",
                                      f"mesh.outer_zone_size={ox * ZONE:.6g}",
@@ -114,6 +119,9 @@ def main(argv=None) -> dict:
                     if ef:
                         sets.append(f"tessellation.outer_edge_length={float(ef[0]) * EDGE:.6g}")
                         setting += f", blocks {float(ef[0]):g}x"
+                    if grading:
+                        sets.append(f"mesh.grading={grading[0]:g}")
+                        setting += f", graded {grading[0]:g}"
                     cases.append((tag, setting, bw, ox, sets, mode))
     rows = []
     report = {

@@ -262,6 +262,34 @@ def block_zone_sizes(scene: Scene, tess: Tessellation) -> np.ndarray | None:
     return sizes
 
 
+def vertex_zone_floor(scene: Scene, tess: Tessellation, sizes) -> np.ndarray | None:
+    """Per-vertex zone sizes [m] of ``mesh.grading`` (None when it is 0 or not set).
+
+    zone_size + grading x d at each tessellation vertex, d = its distance from the box gap
+    (|y - ys| - gap / 2, not below 0), capped at the outer zone size: the band's blocks
+    keep the finest zones along the gap, where the cracks start and run, and coarsen
+    towards the band's outline. ``sizes``: the per-block sizes of :func:`block_zone_sizes`.
+    """
+    from dfem.errors import DfemInputError
+    from dfem.labtests.direct_shear import BOX_GAP_FRACTION
+
+    g = scene.mesh.grading
+    if not g:
+        return None
+    t = scene.tessellation
+    if t.band_width is None or sizes is None:
+        raise DfemInputError(
+            "mesh.grading", g,
+            "needs the band model (tessellation.band_width, with zones coarser outside it)",
+        )
+    region = np.asarray(tess.region, dtype=np.float64)
+    y0, y1 = float(region[:, 1].min()), float(region[:, 1].max())
+    H = y1 - y0
+    ys = y0 + H / 2 if scene.test.shear_plane_y is None else scene.test.shear_plane_y
+    d = np.maximum(np.abs(np.asarray(tess.vertices)[:, 1] - ys) - BOX_GAP_FRACTION * H / 2, 0.0)
+    return np.minimum(scene.mesh.zone_size + g * d, float(np.max(sizes)))
+
+
 def mesh_scene(scene: Scene) -> MeshedScene:
     """Tessellate and zone a scene; raises DfemInputError for bad input."""
     from dfem.mesh import mesh_tessellation
@@ -270,8 +298,10 @@ def mesh_scene(scene: Scene) -> MeshedScene:
     tess = tessellate_scene(scene)
     t1 = time.perf_counter()
     algo = {"frontal-delaunay": 6, "delaunay": 5}[scene.mesh.algorithm]
+    sizes = block_zone_sizes(scene, tess)
     mesh = mesh_tessellation(
-        tess, scene.mesh.zone_size, algorithm=algo, block_zone_size=block_zone_sizes(scene, tess)
+        tess, scene.mesh.zone_size, algorithm=algo, block_zone_size=sizes,
+        vertex_zone_floor=vertex_zone_floor(scene, tess, sizes),
     )
     t2 = time.perf_counter()
     return MeshedScene(scene, tess, mesh, {"tessellation": t1 - t0, "mesh": t2 - t1})

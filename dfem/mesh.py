@@ -83,6 +83,7 @@ def mesh_tessellation(
     key: str = "mesh.zone_size",
     block_zone_size=None,
     block_key: str = "mesh.outer_zone_size",
+    vertex_zone_floor=None,
 ) -> BlockMesh:
     """Mesh every block of ``tess`` into triangles of about ``zone_size`` [m] with gmsh.
 
@@ -92,6 +93,9 @@ def mesh_tessellation(
     block from its corners inwards, so a coarse block next to a fine one is fine along their
     shared edge (one 1D mesh per shared edge: the two sides keep coincident node pairs) and
     coarsens away from it.
+    ``vertex_zone_floor``: optional per-vertex lower bounds [m] of those corner sizes (one
+    per tessellation vertex, at most the largest block size), e.g. the band model's sizes
+    graded away from the shear plane (:func:`dfem.build.vertex_zone_floor`).
     The result is deterministic: the same tessellation gives the same mesh, node for node.
     """
     zone_size = float(zone_size)
@@ -118,6 +122,11 @@ def mesh_tessellation(
             idx = np.asarray(poly, dtype=np.int64)
             point_size[idx] = np.minimum(point_size[idx], bs[bi])
         size_max = float(bs.max())
+    if vertex_zone_floor is not None:
+        floor = np.asarray(vertex_zone_floor, dtype=np.float64)
+        if floor.shape != point_size.shape or not np.all(floor <= size_max * (1 + 1e-12)):
+            raise ValueError("vertex_zone_floor needs one size per vertex, at most the largest")
+        point_size = np.maximum(point_size, floor)
     r = np.asarray(tess.region, dtype=np.float64)
     area = 0.5 * abs(
         float(np.dot(r[:, 0], np.roll(r[:, 1], -1)) - np.dot(r[:, 1], np.roll(r[:, 0], -1)))

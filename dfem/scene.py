@@ -118,6 +118,11 @@ class MeshSpec(_Strict):
     #: target triangle size [m] in the blocks outside tessellation.band_width / region
     #: (graded from zone_size at the band outline); None = zone_size everywhere
     outer_zone_size: Pos | None = None
+    #: band model only: growth of the target triangle size inside the band with the
+    #: distance d [m] of a block corner from the box gap (d = |y - shear plane| - gap / 2,
+    #: 0 inside the gap): zone_size + grading x d, at most the outer zone size [m/m]; 0 or
+    #: None = zone_size throughout the band
+    grading: NonNeg | None = None
     algorithm: Literal["frontal-delaunay", "delaunay"] = "frontal-delaunay"
 
 

@@ -41,6 +41,7 @@ def scene(*sets):
         (['tessellation.band_width="wide"'], "tessellation.band_width"),
         (["mesh.outer_zone_size=0"], "mesh.outer_zone_size"),
         (['tessellation.outer="elastic"'], "tessellation.outer"),
+        (["mesh.grading=-0.5"], "mesh.grading"),
     ],
 )
 def test_bad_values_refused_at_load(sets, key):
@@ -74,6 +75,8 @@ def test_bad_values_refused_at_load(sets, key):
         # coarser, never finer than the band's zones
         (["tessellation.band_width=0.02", "mesh.outer_zone_size=0.001"],
          "mesh.outer_zone_size", ">= mesh.zone_size"),
+        # grading coarsens the band towards its outline: no band, nothing to grade
+        (["mesh.grading=0.5"], "mesh.grading", "band model"),
     ],
 )
 def test_bad_combinations_refused_at_mesh(sets, key, words):
@@ -204,6 +207,33 @@ def test_outer_zones_coarser_and_interface_conforming():
     seg = np.linalg.norm(x[n[:, 1]] - x[n[:, 0]], axis=1).sum()
     # 1e-9: the segments are pieces of the same straight edges (round-off only)
     assert seg == pytest.approx(t.edge_lengths()[on_outline].sum(), rel=1e-9)
+
+
+def test_grading_coarsens_the_band_away_from_the_gap_only():
+    """mesh.grading: zone_size + grading x (distance from the box gap) at the band blocks'
+    corners, so the band keeps its fine zones along the gap and coarsens towards its
+    outline; the outer blocks keep their size."""
+    band = [f"tessellation.band_width={0.2 * H}", "mesh.outer_zone_size=0.032"]
+    flat = mesh_scene(scene(*band))
+    graded = mesh_scene(scene(*band, "mesh.grading=0.5"))
+    assert graded.mesh.block_count == flat.mesh.block_count
+
+    def zones_near_gap(m):
+        """Zone count and mean area of the zones with their centroid inside the gap."""
+        x = m.mesh.node_x[m.mesh.zone_nodes].mean(axis=1)
+        near = np.abs(x[:, 1] - H / 2) < 0.05 * H  # the box gap is 0.1 H, centred
+        return np.count_nonzero(near), m.mesh.zone_area()[near].mean()
+
+    n_f, a_f = zones_near_gap(flat)
+    n_g, a_g = zones_near_gap(graded)
+    # inside the gap the corner sizes are zone_size in both (d = 0 there), but the zones
+    # of a block that reaches from the gap to the band's outline grade across it: measured
+    # 1.30x the mean zone area of the flat band there (1.5: the gap stays near the band's
+    # own zone size; grading from the plane itself or the outer size would exceed it)
+    assert a_g < 1.5 * a_f
+    # away from the gap the band coarsens: measured 0.60x the zones (1021 against 1689);
+    # the key ignored would give 1.0x
+    assert graded.mesh.zone_count < 0.75 * flat.mesh.zone_count
 
 
 def test_outline_contacts_are_bonded_flaws():
