@@ -183,3 +183,22 @@ def test_tilting_platen_carries_no_moment():
     # (measured 4.0 N m/m, 0.17 %), so 1 % separates the two with margin
     assert moments["platen"] > 500.0
     assert moments["tilting_platen"] < 0.01 * moments["platen"]
+
+
+@pytest.mark.parametrize("sets", [[], ["tessellation.seed=3"]])
+def test_every_outline_side_facing_a_box_wall_has_a_wall_contact(sets):
+    """A node where flaws meet the specimen's outline has a coincident neighbour block at
+    distance 0 that faces only its flaw side; the box wall beyond the outline must still
+    take the outline side. Until 2026-12-21 detection tried only the closest block, so
+    such nodes (2 on the left face of seed 3, between the upper wall's contacts 1.9 mm
+    apart) had no wall contact and could sink into the wall."""
+    from dfem.labtests.direct_shear import outline_wall_sides
+    from dfem.run import build_test
+
+    scene = load_scene(ROOT / "examples" / "direct_shear.toml",
+                       ["output.vtu_every=0", "solver.threads=1", *sets])
+    total, bare = outline_wall_sides(build_test(scene))
+    assert bare == []
+    # the side faces' outline sides: measured 98 (seed 1) and 96 (seed 3); > 40 makes sure
+    # the selection found the faces (a wrong face or gap test would give about 0)
+    assert total > 40

@@ -894,61 +894,88 @@ def detect(node_x, bnodes, node_block, node_bwd, node_fwd, edge_nodes, edge_bloc
         free = want & ~covered
         if free == 0:
             continue
-        # the closest candidate block not yet in contact with this node
-        best = -1
-        for u in range(nc):
-            taken = False
-            for t in range(nptr[i], nptr[i + 1]):
-                if edge_block[ci[nidx[t], CI_EDGE]] == cand_b[u]:
-                    taken = True
-            if not taken and (best < 0 or cand_k[u] < cand_k[best]):
-                best = u
-        if best < 0:
-            continue
-        e = cand_e[best]
-        if block_rigid[bi] == 0:
-            free &= _sides_facing(i, e, cand_d[best], node_x, node_bwd, node_fwd, edge_nodes,
-                                  edge_next, edge_prev)
-        if free == 0 and block_rigid[bi] == 0:
-            continue
-        if m >= cap:
-            return -1
-        mat = int(node_home[i, 0])
-        if mat < 0:
-            mat = default_mat
-        # a block with its own contact material (e.g. frictionless shear-box walls) gives it
-        # to every new contact it takes part in
-        if block_mat[edge_block[e]] >= 0:
-            mat = block_mat[edge_block[e]]
-        elif block_mat[bi] >= 0:
-            mat = block_mat[bi]
-        kn = node_home[i, 1]
-        ksh = node_home[i, 2]
-        lw = _side_lw(i, free, e, node_block, edge_block, block_rigid, node_bwd, node_fwd,
-                      edge_len0)
-        ci[m, CI_NODE] = i
-        ci[m, CI_EDGE] = e
-        ci[m, CI_MAT] = mat
-        ci[m, CI_FSTEP] = -1
-        cp[m, CP_KN] = kn
-        cp[m, CP_KS] = ksh
-        cp[m, CP_C] = 0.0
-        cp[m, CP_TAN] = mat_params[mat, 5]
-        cp[m, CP_T] = 0.0
-        cp[m, CP_TANR] = mat_params[mat, 5]
-        cp[m, CP_GAP0] = 0.0
-        cp[m, CP_LW] = lw
-        cs[m, :] = 0.0
-        cs[m, CS_XI] = cand_s[best]
-        cs[m, CS_UN] = cand_g[best]
-        cs[m, CS_FTIME] = np.nan
-        cm[m, CM_BONDED] = 0
-        cm[m, CM_MODE] = MODE_OPEN
-        cm[m, CM_FAIL] = FAIL_NONE
-        cside[m] = free
-        cfo[m, :] = 0.0
-        m += 1
+        # the candidate blocks not yet in contact with this node, closest first, each
+        # taking the free sides that face it: a node where flaws meet the specimen's outline
+        # has a coincident neighbour block at distance 0 that faces only its flaw side, and
+        # the block beyond the outline (a shear box wall, a platen) must still get the
+        # outline side (until 2026-12-21 only the closest block was tried, so such nodes had
+        # no wall contact and could sink into the wall)
+        for _ in range(nc):
+            if free == 0:
+                break
+            best = -1
+            for u in range(nc):
+                if cand_k[u] == np.inf:  # tried
+                    continue
+                taken = False
+                for t in range(nptr[i], nptr[i + 1]):
+                    if edge_block[ci[nidx[t], CI_EDGE]] == cand_b[u]:
+                        taken = True
+                if not taken and (best < 0 or cand_k[u] < cand_k[best]):
+                    best = u
+            if best < 0:
+                break
+            cand_k[best] = np.inf  # one try per block
+            e = cand_e[best]
+            take = free
+            if block_rigid[bi] == 0:
+                take &= _sides_facing(i, e, cand_d[best], node_x, node_bwd, node_fwd,
+                                      edge_nodes, edge_next, edge_prev)
+            if take == 0 and block_rigid[bi] == 0:
+                continue
+            if m >= cap:
+                return -1
+            m = _new_contact(m, i, e, take, cand_s[best], cand_g[best], bi, node_home,
+                             default_mat, block_mat, edge_block, mat_params, node_block,
+                             block_rigid, node_bwd, node_fwd, edge_len0, ci, cp, cs, cm, cside,
+                             cfo)
+            free &= ~take
+            if block_rigid[bi] != 0:
+                break  # a rigid block's node: one contact, as before
     return m
+
+
+@njit(cache=True)
+def _new_contact(m, i, e, free, s, g, bi, node_home, default_mat, block_mat, edge_block,
+                 mat_params, node_block, block_rigid, node_bwd, node_fwd, edge_len0, ci, cp,
+                 cs, cm, cside, cfo):
+    """Write a new unbonded contact of node ``i`` on edge ``e`` carrying sides ``free`` into
+    row ``m`` (xi ``s``, gap ``g``); returns m + 1."""
+    mat = int(node_home[i, 0])
+    if mat < 0:
+        mat = default_mat
+    # a block with its own contact material (e.g. frictionless shear-box walls) gives it
+    # to every new contact it takes part in
+    if block_mat[edge_block[e]] >= 0:
+        mat = block_mat[edge_block[e]]
+    elif block_mat[bi] >= 0:
+        mat = block_mat[bi]
+    kn = node_home[i, 1]
+    ksh = node_home[i, 2]
+    lw = _side_lw(i, free, e, node_block, edge_block, block_rigid, node_bwd, node_fwd,
+                  edge_len0)
+    ci[m, CI_NODE] = i
+    ci[m, CI_EDGE] = e
+    ci[m, CI_MAT] = mat
+    ci[m, CI_FSTEP] = -1
+    cp[m, CP_KN] = kn
+    cp[m, CP_KS] = ksh
+    cp[m, CP_C] = 0.0
+    cp[m, CP_TAN] = mat_params[mat, 5]
+    cp[m, CP_T] = 0.0
+    cp[m, CP_TANR] = mat_params[mat, 5]
+    cp[m, CP_GAP0] = 0.0
+    cp[m, CP_LW] = lw
+    cs[m, :] = 0.0
+    cs[m, CS_XI] = s
+    cs[m, CS_UN] = g
+    cs[m, CS_FTIME] = np.nan
+    cm[m, CM_BONDED] = 0
+    cm[m, CM_MODE] = MODE_OPEN
+    cm[m, CM_FAIL] = FAIL_NONE
+    cside[m] = free
+    cfo[m, :] = 0.0
+    return m + 1
 
 
 @njit(cache=True)

@@ -288,3 +288,36 @@ def build(scene: Scene) -> LabTest:
         info={"box_gap": gap, "shear_plane_y": ys, "normal_loading": t.normal_loading},
         stage=ref,
     )
+
+
+def outline_wall_sides(lab) -> tuple[int, list]:
+    """The side faces' outline sides clear of the box gap (half-edges of boundary nodes
+    that face a shear box wall) of a direct shear ``lab``, and those among them that no
+    contact with a rigid body carries: ``(count, [(node, side bit), ...])``. Nothing holds
+    such a half-edge off the wall (docs/theory.md, "Junction nodes on the outline")."""
+    c, m, sc = lab.contacts, lab.model, lab.scene
+    et = c.et
+    en = et["edge_nodes"]
+    rigid = np.asarray(m.block_body)[et["edge_block"]] >= 0  # per edge: a rigid body's
+    x0 = np.asarray(m.node_x0)
+    W, H = sc.specimen.width, sc.specimen.height
+    ys = H / 2 if sc.test.shear_plane_y is None else sc.test.shear_plane_y
+    half_gap = BOX_GAP_FRACTION * H / 2
+    n = c.count
+    total, bare = 0, []
+    for i in et["bnodes"]:
+        if i >= m.deformable_node_count:
+            continue
+        carried = 0
+        for k in np.flatnonzero(c.ci[:n, 0] == i):
+            if rigid[c.ci[k, 1]]:
+                carried |= int(c.cside[k])
+        for bit, e in ((1, et["node_bwd"][i]), (2, et["node_fwd"][i])):
+            p, q = x0[en[e]]
+            for xw in (0.0, W):
+                if (abs(p[0] - xw) < 1e-12 and abs(q[0] - xw) < 1e-12
+                        and min(abs(p[1] - ys), abs(q[1] - ys)) > half_gap):
+                    total += 1
+                    if not carried & bit:
+                        bare.append((int(i), bit))
+    return total, bare
