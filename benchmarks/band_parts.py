@@ -1,7 +1,7 @@
 """Where the band model saves time: the parts of one cycle, full model against band model.
 
 Run: ``.venv/bin/python benchmarks/band_parts.py [--seeds 2] [--normal-stress 1.2e6]
-[--k 0.5] [--at 1e-3] [--band 0.2:16] [--rounds 5] [--steps 2000] [--json PATH]`` (about
+[--k 0.5] [--at 1e-3] [--band 0.2:16[:gG]] [--rounds 5] [--steps 2000] [--json PATH]`` (about
 a minute per case and state; not part of ``make bench``; ``--markdown JSON`` prints a
 report's table). ``--seeds``, ``--normal-stress``
 and ``--at`` take comma-separated lists; every combination is a case, measured at every
@@ -9,7 +9,8 @@ state.
 
 Both models are ``examples/direct_shear.toml`` as ``benchmarks/band_model.py`` runs them
 (one thread, mass scaling, no VTU frames; the band model with ``tessellation.band_width =
-BAND x H`` and ``mesh.outer_zone_size = FACTOR x mesh.zone_size``), each run to ``--at``
+BAND x H``, ``mesh.outer_zone_size = FACTOR x mesh.zone_size`` and, with ``:gG``,
+``mesh.grading = G``), each run to ``--at``
 metres of shear so that the contacts are in the state of a test under way (flaws broken,
 joints sliding). On that state each part of the step is timed alone, ``--steps`` steps in
 one compiled loop on copies of the state (``benchmarks/cycle_parts.py``: zone forces, node
@@ -62,13 +63,14 @@ def build(sets: list[str]):
 
 
 def measure(seed: int, sn: float, k: float, at: float, bw: float, fac: float, rounds: int,
-            steps: int) -> dict:
+            steps: int, grading: float = 0.0) -> dict:
     """One case at one state: both models built and run to ``at``, parts timed."""
     common = [*BASE, f"tessellation.seed={seed}", f"test.normal_stress={sn}",
               f"joints.0.persistence={k}", f"test.max_shear_displacement={at}"]
     models = {"full": common,
               "band": common + [f"tessellation.band_width={bw * H:.6g}",
-                                f"mesh.outer_zone_size={fac * ZONE:.6g}"]}
+                                f"mesh.outer_zone_size={fac * ZONE:.6g}"]
+              + ([f"mesh.grading={grading:g}"] if grading else [])}
     labs = {name: build(sets) for name, sets in models.items()}
     best: dict[tuple, float] = {}
     for _ in range(max(1, rounds)):
@@ -98,12 +100,15 @@ def main(argv=None) -> dict:
     ap.add_argument("--normal-stress", default="1.2e6")
     ap.add_argument("--k", type=float, default=0.5)
     ap.add_argument("--at", default="1e-3", help="shear displacement(s) [m]")
-    ap.add_argument("--band", default="0.2:16", help="BAND:FACTOR (fraction of H, x zones)")
+    ap.add_argument("--band", default="0.2:16",
+                    help="BAND:FACTOR[:gG] (fraction of H, x zones, mesh.grading G)")
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--steps", type=int, default=2000)
     ap.add_argument("--json", default=None)
     a = ap.parse_args(argv)
-    bw, fac = (float(v) for v in a.band.split(":"))
+    bw, fac, *rest = a.band.split(":")
+    bw, fac = float(bw), float(fac)
+    grading = float(rest[0][1:]) if rest and rest[0].startswith("g") else 0.0
     rows = []
     report = {
         "command": "python benchmarks/band_parts.py " + " ".join(argv or sys.argv[1:]),
@@ -115,7 +120,7 @@ def main(argv=None) -> dict:
     for sn in _floats(a.normal_stress):
         for seed in (int(v) for v in _floats(a.seeds)):
             for at in _floats(a.at):
-                rows.append(measure(seed, sn, a.k, at, bw, fac, a.rounds, a.steps))
+                rows.append(measure(seed, sn, a.k, at, bw, fac, a.rounds, a.steps, grading))
                 print(markdown_row(rows[-1]), flush=True)
                 if a.json:
                     report["load_average_end"] = list(os.getloadavg())
