@@ -218,18 +218,19 @@ def test_grading_coarsens_the_band_away_from_the_gap_only():
     graded = mesh_scene(scene(*band, "mesh.grading=0.5"))
     assert graded.mesh.block_count == flat.mesh.block_count
 
-    def zones_near_gap(m):
-        """Zone count and mean area of the zones with their centroid inside the gap."""
+    def mean_area_in_gap(m):
+        """Mean area of the zones with their centroid inside the box gap."""
         x = m.mesh.node_x[m.mesh.zone_nodes].mean(axis=1)
         near = np.abs(x[:, 1] - H / 2) < 0.05 * H  # the box gap is 0.1 H, centred
-        return np.count_nonzero(near), m.mesh.zone_area()[near].mean()
+        return m.mesh.zone_area()[near].mean()
 
-    n_f, a_f = zones_near_gap(flat)
-    n_g, a_g = zones_near_gap(graded)
+    a_f = mean_area_in_gap(flat)
+    a_g = mean_area_in_gap(graded)
     # inside the gap the corner sizes are zone_size in both (d = 0 there), but the zones
     # of a block that reaches from the gap to the band's outline grade across it: measured
-    # 1.30x the mean zone area of the flat band there (1.5: the gap stays near the band's
-    # own zone size; grading from the plane itself or the outer size would exceed it)
+    # 1.30x the mean zone area of the flat band there. 1.5 leaves room for that: a grading
+    # that counted d from the plane instead would give corners of up to 2 + 0.5 x 2.5 =
+    # 3.25 mm inside the gap, 2.6x the area of 2 mm zones
     assert a_g < 1.5 * a_f
     # away from the gap the band coarsens: measured 0.60x the zones (1021 against 1689);
     # the key ignored would give 1.0x

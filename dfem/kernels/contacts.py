@@ -900,32 +900,26 @@ def detect(node_x, bnodes, node_block, node_bwd, node_fwd, edge_nodes, edge_bloc
         # the block beyond the outline (a shear box wall, a platen) must still get the
         # outline side (until 2026-12-21 only the closest block was tried, so such nodes had
         # no wall contact and could sink into the wall)
-        for _ in range(nc):
+        # (a stable sort: equally close blocks in the order they were found)
+        for u in np.argsort(cand_k[:nc], kind="mergesort"):
             if free == 0:
                 break
-            best = -1
-            for u in range(nc):
-                if cand_k[u] == np.inf:  # tried
-                    continue
-                taken = False
-                for t in range(nptr[i], nptr[i + 1]):
-                    if edge_block[ci[nidx[t], CI_EDGE]] == cand_b[u]:
-                        taken = True
-                if not taken and (best < 0 or cand_k[u] < cand_k[best]):
-                    best = u
-            if best < 0:
-                break
-            cand_k[best] = np.inf  # one try per block
-            e = cand_e[best]
+            taken = False
+            for t in range(nptr[i], nptr[i + 1]):
+                if edge_block[ci[nidx[t], CI_EDGE]] == cand_b[u]:
+                    taken = True
+            if taken:
+                continue
+            e = cand_e[u]
             take = free
             if block_rigid[bi] == 0:
-                take &= _sides_facing(i, e, cand_d[best], node_x, node_bwd, node_fwd,
+                take &= _sides_facing(i, e, cand_d[u], node_x, node_bwd, node_fwd,
                                       edge_nodes, edge_next, edge_prev)
-            if take == 0 and block_rigid[bi] == 0:
+            if take == 0:
                 continue
             if m >= cap:
                 return -1
-            m = _new_contact(m, i, e, take, cand_s[best], cand_g[best], bi, node_home,
+            m = _new_contact(m, i, e, take, cand_s[u], cand_g[u], bi, node_home,
                              default_mat, block_mat, edge_block, mat_params, node_block,
                              block_rigid, node_bwd, node_fwd, edge_len0, ci, cp, cs, cm, cside,
                              cfo)
