@@ -74,10 +74,11 @@ BAND = {"tessellation.band_width": 0.025, "tessellation.outer": "voronoi"}
 #: the case the knobs are swept on. (2.5 mm, 0.02 m/s) is the example scene of commit d1a3a55.
 #: A third entry is a local damping coefficient (else the example's).
 #: A fourth entry is test.shear_velocity_reference_stress [Pa]: the velocity then scales
-#: with sqrt(normal stress / that stress) (the same inertial number at every normal stress).
+#: with sqrt(normal stress / that stress) (the same inertial number at every normal stress),
+#: or with a fifth entry, test.shear_velocity_exponent p, with (normal stress / it) ** p.
 CANDIDATES = [(2.5e-3, 0.02), (2.5e-3, 0.04), (2.0e-3, 0.04), (2.0e-3, 0.03), (2.0e-3, 0.02),
               (2.0e-3, 0.04, 0.9), (2.0e-3, 0.04, None, 1.0e6), (1.6e-3, 0.04), (2.0e-3, 0.01),
-              (2.0e-3, 0.04, 0.6), (2.0e-3, 0.04, 0.4)]
+              (2.0e-3, 0.04, 0.6), (2.0e-3, 0.04, 0.4), (2.0e-3, 0.04, None, 1.0e6, 0.75)]
 CANDIDATE_KNOB = "default candidate"
 #: candidate UCS zone sizes [m], run with the UCS example's loading (its approach stage and
 #: platen velocity) on every UCS seed by ``--only candidates --cases ucs``
@@ -115,19 +116,23 @@ REF_CHECK_PAIRS = [("slow_damping", "slow")]
 
 
 def candidate_label(zone: float, velocity: float, damping: float | None = None,
-                    ref_stress: float | None = None) -> str:
+                    ref_stress: float | None = None, exponent: float | None = None) -> str:
     d = "" if damping is None else f", damping {damping:g}"
-    r = "" if ref_stress is None else f" x sqrt(sn / {ref_stress / 1e6:g} MPa)"
+    r = "" if ref_stress is None else (
+        f" x sqrt(sn / {ref_stress / 1e6:g} MPa)" if exponent is None else
+        f" x (sn / {ref_stress / 1e6:g} MPa)^{exponent:g}")
     return f"zone {zone * 1e3:g} mm, {velocity:g} m/s{r}{d}"
 
 
 def candidate_sets(zone: float, velocity: float, damping: float | None = None,
-                   ref_stress: float | None = None) -> dict:
+                   ref_stress: float | None = None, exponent: float | None = None) -> dict:
     over = {"mesh.zone_size": zone, "test.shear_velocity": velocity}
     if damping is not None:
         over["solver.damping_coefficient"] = damping
     if ref_stress is not None:
         over["test.shear_velocity_reference_stress"] = ref_stress
+    if exponent is not None:
+        over["test.shear_velocity_exponent"] = exponent
     return over
 
 
@@ -151,10 +156,11 @@ def plan(seeds: int, only: set[str], cases: set[str] | None = None,
          ucs_seeds: int | None = None,
          candidates: list | None = None,
          knob_cases=KNOB_CASES, first_seed: int = 1,
-         refchecks=("timestep",)) -> list[tuple[str, str, str, dict, int]]:
+         refchecks=("timestep",), reference: bool = True) -> list[tuple[str, str, str, dict, int]]:
     """(case, knob, label, overrides, seed) of every run, seeds ``first_seed`` to ``seeds``;
     the knobs are swept on ``knob_cases`` (full case names); ``refchecks`` names the
-    entries of REF_CHECKS run with ``refcheck``."""
+    entries of REF_CHECKS run with ``refcheck``; ``reference=False`` leaves out the
+    0.01 m/s reference runs (when a slower reference check is the one compared against)."""
     runs = []
     for case in [*DS_CASES, "ucs"]:
         if cases and not any(case.startswith(c) for c in cases):
@@ -196,6 +202,8 @@ def plan(seeds: int, only: set[str], cases: set[str] | None = None,
                         else:
                             over = {key: v}
                         runs.append((case, knob, f"{v}", over, s))
+    if not reference:
+        runs = [r for r in runs if r[1] != "reference"]
     seen, out = set(), []
     for r in runs:
         k = run_key(r[0], r[1], r[2], r[4])
@@ -237,6 +245,8 @@ def main(argv=None) -> int:
     ap.add_argument("--refchecks", default="timestep",
                     help=f"comma list of reference checks run by --only refcheck, of "
                          f"{', '.join(REF_CHECKS)}")
+    ap.add_argument("--no-reference", action="store_true",
+                    help="do not run the 0.01 m/s reference (REF) where it is not cached")
     a = ap.parse_args(argv)
     results, tables_md = Path(a.cache), Path(a.tables)
     cache = {} if a.fresh or not results.exists() else json.loads(results.read_text())
@@ -248,7 +258,7 @@ def main(argv=None) -> int:
         if name not in REF_CHECKS:
             ap.error(f"--refchecks: {name!r} is not one of {', '.join(REF_CHECKS)}")
     runs = plan(a.seeds, set(a.only.split(",")), set(a.cases.split(",")), a.ucs_seeds, cands,
-                kcases, a.first_seed, checks)
+                kcases, a.first_seed, checks, not a.no_reference)
     todo = [r for r in runs if run_key(r[0], r[1], r[2], r[4]) not in cache]
     todo.sort(key=lambda r: -cost_guess(r[3]))
     if todo and not a.tables_only:
@@ -411,6 +421,32 @@ def tables(cache, seeds, knob_cases=KNOB_CASES) -> str:
                 "| case | repeat | difference mean (max) | bias (standard error) | "
                 "per seed [%] | CPU [s] | seeds |",
                 "|---|---|---|---|---|---|---|", *chk]
+    # the defaults and every candidate against every reference check run as the reference
+    # (a slower reference than REF, when REF itself moves with the rate), with the speed-up
+    # against that check's CPU
+    agc = []
+    runs = [("default", "default", "default")] + [
+        (candidate_label(*cnd), CANDIDATE_KNOB, candidate_label(*cnd)) for cnd in CANDIDATES]
+    for label, _, _ in REF_CHECKS.values():
+        for case in DS_CASES:
+            for name, knob, lab in runs:
+                d = _stats(cache, case, knob, lab, seeds, ref=(REF_CHECK_KNOB, label))
+                if d is None:
+                    continue
+                r = _stats(cache, case, REF_CHECK_KNOB, label, seeds, d["seed_ids"],
+                           ref=(REF_CHECK_KNOB, label))
+                agc.append(f"| {case} | {name} | {label} | {d['peak'] * 1e-6:.3f} | "
+                           f"{r['peak'] * 1e-6:.3f} | {_error_cells(d)} | {d['cpu']:.1f} | "
+                           f"{r['cpu']:.1f} | {r['cpu'] / d['cpu']:.1f}x | "
+                           f"{_seed_text(d['seed_ids'])} |")
+    if agc:
+        out += ["", "## Defaults and candidates against the reference checks", "",
+                "Each reference check run as the reference (the same seed's peak); the "
+                "speed-up is that check's CPU over the setting's.", "",
+                "| case | setting | reference | peak [MPa] | reference peak [MPa] | "
+                "error mean (max) | bias (standard error) | per seed [%] | CPU [s] | "
+                "reference CPU [s] | speed-up (CPU) | seeds |",
+                "|---|---|---|---|---|---|---|---|---|---|---|---|", *agc]
     if vs:
         out += ["", "## The example against the reference checks", "",
                 f"The direct shear example as it is now ({example}) against each "

@@ -158,6 +158,11 @@ class TestSpec(_Strict):
     #: [Pa]; when set, the box moves at shear_velocity * sqrt(normal_stress / this): the
     #: same inertial number at every normal stress (docs/labtests.md, "Quasi-static loading")
     shear_velocity_reference_stress: Pos | None = None
+    #: with shear_velocity_reference_stress only: the velocity goes as (normal_stress /
+    #: it) to this power; None = 0.5, the same inertial number at every normal stress
+    shear_velocity_exponent: (
+        Annotated[float, Field(gt=0.0, le=2.0, allow_inf_nan=False)] | None
+    ) = None
     max_shear_displacement: Pos = 2.0e-3  #: [m]
     shear_plane_y: Real | None = None  #: [m]; default mid-height
     #: direct shear: "platen" = a rigid top platen servo-held at normal_stress, kept from
@@ -174,6 +179,17 @@ class TestSpec(_Strict):
     #: to expand, as a velocity applied to the end gridpoints in UDEC)
     platen_friction_angle: Annotated[float, Field(ge=0.0, lt=90.0)] = 0.0
     stop_post_peak: Annotated[float, Field(gt=0.0, lt=1.0)] = 0.7
+
+    @model_validator(mode="after")
+    def _velocity_scaling(self):
+        scaled = self.shear_velocity_reference_stress is not None
+        if self.shear_velocity_exponent is not None and not scaled:
+            raise DfemInputError(
+                "test.shear_velocity_exponent", self.shear_velocity_exponent,
+                "acts only with test.shear_velocity_reference_stress set (the stress the "
+                "velocity is scaled from); set that too, or remove the exponent",
+            )
+        return self
 
 
 class SolverSpec(_Strict):

@@ -128,8 +128,9 @@ def test_constant_normal_stiffness_follows_dilation(tmp_path):
 
 
 def test_stress_scaled_shear_velocity():
-    """test.shear_velocity_reference_stress = s_r: the box moves at v sqrt(s_n / s_r), the
-    stated loading velocity is that one, and the shear stage's cycles scale with 1 / v."""
+    """test.shear_velocity_reference_stress = s_r: the box moves at v sqrt(s_n / s_r), or
+    at v (s_n / s_r) ** p with test.shear_velocity_exponent = p; the stated loading
+    velocity is that one, and the shear stage's cycles scale with 1 / v."""
     base = [
         "joints.0.persistence=0.0",
         "test.shear_velocity=0.04",
@@ -140,20 +141,22 @@ def test_stress_scaled_shear_velocity():
         "output.history_every=100",
     ]
     runs = {}
-    for sn, ref in ((0.25e6, 1.0e6), (0.25e6, None)):
-        extra = [f"test.normal_stress={sn}"]
-        if ref is not None:
-            extra.append(f"test.shear_velocity_reference_stress={ref}")
-        scene = load_scene(ROOT / "examples" / "direct_shear.toml", base + extra)
-        runs[ref] = run_scene(scene, None, progress=False, pictures=False)
-    scaled, plain = runs[1.0e6], runs[None]
-    # sqrt(0.25 / 1) = 0.5: exact arithmetic on the scene's numbers
-    assert scaled["loading_velocity"] == pytest.approx(0.02, rel=1e-12)
-    assert plain["loading_velocity"] == pytest.approx(0.04, rel=1e-12)
+    for name, extra in (("sqrt", ["test.shear_velocity_reference_stress=1e6"]),
+                        ("linear", ["test.shear_velocity_reference_stress=1e6",
+                                    "test.shear_velocity_exponent=1.0"]),
+                        ("plain", [])):
+        scene = load_scene(ROOT / "examples" / "direct_shear.toml",
+                           base + ["test.normal_stress=0.25e6"] + extra)
+        runs[name] = run_scene(scene, None, progress=False, pictures=False)
+    # sqrt(0.25 / 1) = 0.5 and (0.25 / 1) ** 1 = 0.25: exact arithmetic on the scene's numbers
+    assert runs["sqrt"]["loading_velocity"] == pytest.approx(0.02, rel=1e-12)
+    assert runs["linear"]["loading_velocity"] == pytest.approx(0.01, rel=1e-12)
+    assert runs["plain"]["loading_velocity"] == pytest.approx(0.04, rel=1e-12)
     shear_steps = {k: r["cycles"] - r["prepare_steps"] for k, r in runs.items()}
-    # half the velocity, twice the steps to the same displacement; 2 %: the stop rule acts
-    # on whole history rows of 100 steps (about 1 % of the ~10^4 steps)
-    assert shear_steps[1.0e6] == pytest.approx(2 * shear_steps[None], rel=0.02)
+    # half (a quarter of) the velocity, twice (4x) the steps to the same displacement; 2 %:
+    # the stop rule acts on whole history rows of 100 steps (about 1 % of the ~10^4 steps)
+    assert shear_steps["sqrt"] == pytest.approx(2 * shear_steps["plain"], rel=0.02)
+    assert shear_steps["linear"] == pytest.approx(4 * shear_steps["plain"], rel=0.02)
 
 
 def test_tilting_platen_carries_no_moment():

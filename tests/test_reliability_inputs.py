@@ -65,6 +65,10 @@ BAD_CLI = [
     # the stress-scaled velocity needs a normal stress to scale with
     (["--set", "test.shear_velocity_reference_stress=1e6", "--set", "test.normal_stress=0"],
      "test.normal_stress"),
+    (["--set", "test.shear_velocity_reference_stress=1e6", "--set",
+      "test.shear_velocity_exponent=0"], "test.shear_velocity_exponent"),
+    (["--set", "test.shear_velocity_reference_stress=1e6", "--set",
+      "test.shear_velocity_exponent=3"], "test.shear_velocity_exponent"),
     (["--checkpoint-every", "-5"], "--checkpoint-every"),
     (["--checkpoint-every", "x"], "--checkpoint-every"),
     (["--resume"], "--resume"),  # no checkpoint in the folder

@@ -398,6 +398,7 @@ def settings() -> dict:
         "direct_shear_zone_size": ds.mesh.zone_size,
         "direct_shear_velocity": ds.test.shear_velocity,
         "direct_shear_velocity_reference_stress": ds.test.shear_velocity_reference_stress,
+        "direct_shear_velocity_exponent": ds.test.shear_velocity_exponent,
         "direct_shear_max_shear_displacement": ds.test.max_shear_displacement,
         "ucs_zone_size": ucs.mesh.zone_size,
         "ucs_platen_velocity": ucs.test.platen_velocity,
@@ -411,7 +412,10 @@ def _velocity_text(s: dict) -> str:
     v, ref = s["direct_shear_velocity"], s.get("direct_shear_velocity_reference_stress")
     if ref is None:
         return f"{v:g} m/s"
-    return f"{v:g} m/s x sqrt(normal stress / {ref / 1e6:g} MPa)"
+    p = s.get("direct_shear_velocity_exponent")
+    if p is None or p == 0.5:
+        return f"{v:g} m/s x sqrt(normal stress / {ref / 1e6:g} MPa)"
+    return f"{v:g} m/s x (normal stress / {ref / 1e6:g} MPa)^{p:g}"
 
 
 def _approach_text(va, v) -> str:
