@@ -41,7 +41,11 @@ REF_ZONE = 1.6e-3
 #: the example's damping would silently become another reference (the "damping" check below
 #: runs the reference with the example's damping on purpose).
 REF_DAMPING = 0.8
+#: The direct shear reference moves at a constant velocity: the example has scaled its
+#: velocity with sqrt(normal stress) since session 16, and a reference that took that
+#: scaling would silently become another reference (0.0055 m/s at 0.3 MPa).
 REF = {"ds": {"mesh.zone_size": REF_ZONE, "test.shear_velocity": 0.01,
+              "test.shear_velocity_reference_stress": None,
               "solver.damping_coefficient": REF_DAMPING},
        # constant 0.005 m/s throughout: no approach stage in the reference
        "ucs": {"mesh.zone_size": REF_ZONE, "test.platen_velocity": 0.005,
@@ -126,11 +130,12 @@ def candidate_label(zone: float, velocity: float, damping: float | None = None,
 
 def candidate_sets(zone: float, velocity: float, damping: float | None = None,
                    ref_stress: float | None = None, exponent: float | None = None) -> dict:
-    over = {"mesh.zone_size": zone, "test.shear_velocity": velocity}
+    # the reference stress always set (None = a constant velocity): the example scales its
+    # velocity since session 16, and a candidate labelled "0.04 m/s" must not inherit that
+    over = {"mesh.zone_size": zone, "test.shear_velocity": velocity,
+            "test.shear_velocity_reference_stress": ref_stress}
     if damping is not None:
         over["solver.damping_coefficient"] = damping
-    if ref_stress is not None:
-        over["test.shear_velocity_reference_stress"] = ref_stress
     if exponent is not None:
         over["test.shear_velocity_exponent"] = exponent
     return over
@@ -393,7 +398,9 @@ def tables(cache, seeds, knob_cases=KNOB_CASES) -> str:
     # the example as it is now, against every reference check (the checks run on the
     # reference, so this is the example against a reference made another way)
     example = candidate_label(_DS_EX.mesh.zone_size, _DS_EX.test.shear_velocity,
-                              _DS_EX.solver.damping_coefficient)
+                              _DS_EX.solver.damping_coefficient,
+                              _DS_EX.test.shear_velocity_reference_stress,
+                              _DS_EX.test.shear_velocity_exponent)
     for label, _, _ in REF_CHECKS.values():
         for case in [*DS_CASES, "ucs"]:
             c = _stats(cache, case, REF_CHECK_KNOB, label, seeds)

@@ -458,13 +458,21 @@ def parse_value(text: str) -> Any:
         return text
 
 
+#: the ``--set`` value that removes a key (TOML has no null): its default applies
+UNSET = "null"
+
+
 def apply_overrides(data: dict, sets: list[str] | dict) -> dict:
-    """Apply dotted-key overrides (``["test.normal_stress=2e6", "joints.0.persistence=0.7"]``)."""
+    """Apply dotted-key overrides (``["test.normal_stress=2e6", "joints.0.persistence=0.7"]``).
+
+    ``KEY=null`` (a dict value None) removes the key, as if the scene did not give it, so
+    that its default applies (``test.shear_velocity_reference_stress=null``: a constant
+    velocity)."""
     data = copy.deepcopy(data)
     items = sets.items() if isinstance(sets, dict) else [_split_set(s) for s in sets]
     for key, value in items:
         if isinstance(value, str) and not isinstance(sets, dict):
-            value = parse_value(value)
+            value = None if value.strip() == UNSET else parse_value(value)
         parts = key.split(".")
         node = data
         for i, p in enumerate(parts[:-1]):
@@ -481,7 +489,11 @@ def apply_overrides(data: dict, sets: list[str] | dict) -> dict:
         if isinstance(node, list):
             if not last.isdigit() or int(last) >= len(node):
                 raise DfemInputError(key, last, f"must be an index below {len(node)}")
+            if value is None:
+                raise DfemInputError(key, UNSET, "an entry of a list cannot be removed")
             node[int(last)] = value
+        elif value is None:
+            node.pop(last, None)
         else:
             node[last] = value
     return data

@@ -110,6 +110,9 @@ def test_constant_normal_stiffness_follows_dilation(tmp_path):
             "solver.mass_scaling=true",
             "output.vtu_every=0",
             "output.history_every=200",
+            # the constant 0.04 m/s this test was measured with (the example scales its
+            # velocity with the normal stress since session 16)
+            "test.shear_velocity_reference_stress=null",
         ],
     )
     res = run_scene(scene, tmp_path, progress=False, pictures=False)
@@ -121,8 +124,9 @@ def test_constant_normal_stiffness_follows_dilation(tmp_path):
     target = sn0 + kcns * dil
     assert target > 1.2 * sn0, f"the specimen hardly dilated ({dil:.2e} m): no CNS test"
     # 0.1 %: the target moves with the platen every step and the PI servo has no steady
-    # lag (measured 0.007 %); the earlier design, a target set once per history row,
-    # needed 3 % here
+    # lag (measured 0.007 % in session 8, 0.087 % after the junction fix of session 15:
+    # the last row samples the servo's fluctuation, median 0.026 % over the second half);
+    # the earlier design, a target set once per history row, needed 3 % here
     assert float(last["normal_stress"]) == pytest.approx(target, rel=1e-3)
     assert res["normal_stiffness"] == kcns
 
@@ -144,7 +148,7 @@ def test_stress_scaled_shear_velocity():
     for name, extra in (("sqrt", ["test.shear_velocity_reference_stress=1e6"]),
                         ("linear", ["test.shear_velocity_reference_stress=1e6",
                                     "test.shear_velocity_exponent=1.0"]),
-                        ("plain", [])):
+                        ("plain", ["test.shear_velocity_reference_stress=null"])):
         scene = load_scene(ROOT / "examples" / "direct_shear.toml",
                            base + ["test.normal_stress=0.25e6"] + extra)
         runs[name] = run_scene(scene, None, progress=False, pictures=False)
@@ -157,6 +161,29 @@ def test_stress_scaled_shear_velocity():
     # the stop rule acts on whole history rows of 100 steps (about 1 % of the ~10^4 steps)
     assert shear_steps["sqrt"] == pytest.approx(2 * shear_steps["plain"], rel=0.02)
     assert shear_steps["linear"] == pytest.approx(4 * shear_steps["plain"], rel=0.02)
+
+
+def test_set_null_removes_a_key_so_its_default_applies():
+    """``--set KEY=null`` (a dict override None) removes the key the scene file gives: the
+    direct shear example scales its velocity with the normal stress, and unsetting the
+    reference stress gives the constant velocity at any normal stress."""
+    from dfem.errors import DfemInputError
+    from dfem.labtests.direct_shear import shear_velocity
+
+    ex = ROOT / "examples" / "direct_shear.toml"
+    scaled = load_scene(ex, ["test.normal_stress=0.25e6"])
+    assert scaled.test.shear_velocity_reference_stress == 1.0e6
+    # 0.04 x sqrt(0.25) = 0.02: exact arithmetic on the example's numbers
+    assert shear_velocity(scaled.test) == pytest.approx(0.02, rel=1e-12)
+    for over in (["test.normal_stress=0.25e6", "test.shear_velocity_reference_stress=null"],
+                 {"test.normal_stress": 0.25e6, "test.shear_velocity_reference_stress": None}):
+        plain = load_scene(ex, over)
+        assert plain.test.shear_velocity_reference_stress is None
+        assert shear_velocity(plain.test) == plain.test.shear_velocity == 0.04
+    # a key with a non-None default gets that default back (the scene default 0.02 m/s)
+    assert load_scene(ex, ["test.shear_velocity=null"]).test.shear_velocity == 0.02
+    with pytest.raises(DfemInputError, match="joints.0"):
+        load_scene(ex, ["joints.0=null"])
 
 
 def test_tilting_platen_carries_no_moment():
