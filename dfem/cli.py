@@ -37,7 +37,8 @@ def _parser() -> argparse.ArgumentParser:
         action="append",
         default=[],
         metavar="KEY=VALUE",
-        help="override a scene key (dotted), e.g. tessellation.seed=3",
+        help="override a scene key (dotted), e.g. tessellation.seed=3; KEY=null removes it"
+        " (its default applies)",
     )
     r = sub.add_parser(
         "run",
@@ -51,7 +52,8 @@ def _parser() -> argparse.ArgumentParser:
         action="append",
         default=[],
         metavar="KEY=VALUE",
-        help="override a scene key (dotted), e.g. test.normal_stress=2e6",
+        help="override a scene key (dotted), e.g. test.normal_stress=2e6; KEY=null removes"
+        " it (its default applies)",
     )
     r.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
     r.add_argument(
