@@ -286,7 +286,10 @@ def main(argv=None) -> int:
                     "peak": r[peak_key(c)], "wall_time_s": r["wall_time_s"],
                     "process_cpu_s": r.get("process_cpu_s"),
                     "cycles": r["cycles"], "zones": r["zones"],
-                    "peak_reached": r.get("peak_reached"), "time_step": r["time_step"]}
+                    "peak_reached": r.get("peak_reached"), "time_step": r["time_step"],
+                    # the velocity the run loaded at: the `default` keys hold the example
+                    # as it was when they ran (constant 0.04 m/s before session 16)
+                    "loading_velocity": r.get("loading_velocity")}
             results.write_text(json.dumps(cache, indent=1) + "\n")
             print(f"  {min(i + step, len(todo))}/{len(todo)} done", flush=True)
     tables_md.write_text(tables(cache, a.seeds, kcases))
