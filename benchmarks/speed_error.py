@@ -334,6 +334,14 @@ def _error_cells(st) -> str:
             f"{100 * st['bias']:+.2f} % ({100 * st['bias_se']:.2f}) | {per}")
 
 
+def _against_cells(c, r) -> str:
+    """The cells of a setting's ``_stats`` ``c`` against its reference's ``r``: peaks,
+    error, bias and per-seed cells, CPU seconds, the speed-up and the seeds."""
+    return (f"{c['peak'] * 1e-6:.3f} | {r['peak'] * 1e-6:.3f} | {_error_cells(c)} | "
+            f"{c['cpu']:.1f} | {r['cpu']:.1f} | {r['cpu'] / c['cpu']:.1f}x | "
+            f"{_seed_text(c['seed_ids'])}")
+
+
 def _seed_text(ids) -> str:
     """``[5, 6, 7, 8]`` -> ``"4 (5-8)"``; ``[1, ..., n]`` -> ``"n"``."""
     if ids == list(range(1, len(ids) + 1)):
@@ -383,10 +391,7 @@ def tables(cache, seeds, knob_cases=KNOB_CASES) -> str:
             _stats(cache, case, "reference", "reference", seeds, c["seed_ids"])
         if c is None or r is None:
             continue
-        cand.append(f"| {label} | {case} | {c['peak'] * 1e-6:.3f} | "
-                    f"{r['peak'] * 1e-6:.3f} | {_error_cells(c)} | "
-                    f"{c['cpu']:.1f} | {r['cpu']:.1f} | "
-                    f"{r['cpu'] / c['cpu']:.1f}x | {_seed_text(c['seed_ids'])} |")
+        cand.append(f"| {label} | {case} | {_against_cells(c, r)} |")
     if cand:
         out += ["", "## Candidate direct shear defaults on every case", "",
                 "Zone size and shear velocity together, on every direct shear case (the "
@@ -445,10 +450,7 @@ def tables(cache, seeds, knob_cases=KNOB_CASES) -> str:
                     continue
                 r = _stats(cache, case, REF_CHECK_KNOB, label, seeds, d["seed_ids"],
                            ref=(REF_CHECK_KNOB, label))
-                agc.append(f"| {case} | {name} | {label} | {d['peak'] * 1e-6:.3f} | "
-                           f"{r['peak'] * 1e-6:.3f} | {_error_cells(d)} | {d['cpu']:.1f} | "
-                           f"{r['cpu']:.1f} | {r['cpu'] / d['cpu']:.1f}x | "
-                           f"{_seed_text(d['seed_ids'])} |")
+                agc.append(f"| {case} | {name} | {label} | {_against_cells(d, r)} |")
     if agc:
         out += ["", "## Defaults and candidates against the reference checks", "",
                 "Each reference check run as the reference (the same seed's peak); the "

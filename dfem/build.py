@@ -114,6 +114,14 @@ def joint_segments(scene: Scene, region: np.ndarray) -> list[JointSegment]:
 BAND_MIN_GAPS = 2.0
 
 
+def shear_plane(scene: Scene, outline: np.ndarray) -> tuple[float, float, float]:
+    """(y0, y1, ys): the bottom and the top of ``outline`` and the height of the shear
+    plane, ``test.shear_plane_y`` or mid-height."""
+    y0, y1 = float(np.min(outline[:, 1])), float(np.max(outline[:, 1]))
+    ys = y0 + (y1 - y0) / 2 if scene.test.shear_plane_y is None else scene.test.shear_plane_y
+    return y0, y1, ys
+
+
 def band_region(scene: Scene, outline: np.ndarray | None = None) -> np.ndarray | None:
     """The strip of ``tessellation.band_width`` (None when the key is not set).
 
@@ -141,10 +149,9 @@ def band_region(scene: Scene, outline: np.ndarray | None = None) -> np.ndarray |
     if t.kind != "voronoi":
         raise DfemInputError(key, bw, 'needs tessellation.kind = "voronoi"')
     outline = specimen_outline(scene) if outline is None else outline
-    x0, y0 = outline.min(axis=0)
-    x1, y1 = outline.max(axis=0)
-    H = float(y1 - y0)
-    ys = y0 + H / 2 if scene.test.shear_plane_y is None else scene.test.shear_plane_y
+    x0, x1 = outline[:, 0].min(), outline[:, 0].max()
+    y0, y1, ys = shear_plane(scene, outline)
+    H = y1 - y0
     wmin = BAND_MIN_GAPS * BOX_GAP_FRACTION * H
     if bw < wmin * (1.0 - 1e-9):  # (0.2 * 0.05 is 0.010000000000000002)
         raise DfemInputError(
@@ -282,10 +289,8 @@ def vertex_zone_floor(scene: Scene, tess: Tessellation, sizes) -> np.ndarray | N
             "mesh.grading", g,
             "needs the band model (tessellation.band_width, with zones coarser outside it)",
         )
-    region = np.asarray(tess.region, dtype=np.float64)
-    y0, y1 = float(region[:, 1].min()), float(region[:, 1].max())
+    y0, y1, ys = shear_plane(scene, np.asarray(tess.region, dtype=np.float64))
     H = y1 - y0
-    ys = y0 + H / 2 if scene.test.shear_plane_y is None else scene.test.shear_plane_y
     d = np.maximum(np.abs(np.asarray(tess.vertices)[:, 1] - ys) - BOX_GAP_FRACTION * H / 2, 0.0)
     return np.minimum(scene.mesh.zone_size + g * d, float(np.max(sizes)))
 

@@ -307,9 +307,8 @@ def outline_wall_sides(lab) -> tuple[int, list]:
     en = et["edge_nodes"]
     rigid = np.asarray(m.block_body)[et["edge_block"]] >= 0  # per edge: a rigid body's
     x0 = np.asarray(m.node_x0)
-    W, H = sc.specimen.width, sc.specimen.height
-    ys = H / 2 if sc.test.shear_plane_y is None else sc.test.shear_plane_y
-    half_gap = BOX_GAP_FRACTION * H / 2
+    W = sc.specimen.width
+    ys, half_gap = lab.info["shear_plane_y"], lab.info["box_gap"] / 2  # as build() set them
     n = c.count
     total, bare = 0, []
     for i in et["bnodes"]:
