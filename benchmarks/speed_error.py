@@ -82,7 +82,9 @@ BAND = {"tessellation.band_width": 0.025, "tessellation.outer": "voronoi"}
 #: or with a fifth entry, test.shear_velocity_exponent p, with (normal stress / it) ** p.
 CANDIDATES = [(2.5e-3, 0.02), (2.5e-3, 0.04), (2.0e-3, 0.04), (2.0e-3, 0.03), (2.0e-3, 0.02),
               (2.0e-3, 0.04, 0.9), (2.0e-3, 0.04, None, 1.0e6), (1.6e-3, 0.04), (2.0e-3, 0.01),
-              (2.0e-3, 0.04, 0.6), (2.0e-3, 0.04, 0.4), (2.0e-3, 0.04, None, 1.0e6, 0.75)]
+              (2.0e-3, 0.04, 0.6), (2.0e-3, 0.04, 0.4), (2.0e-3, 0.04, None, 1.0e6, 0.75),
+              # session 17: the scaled example with less local damping
+              (2.0e-3, 0.04, 0.4, 1.0e6), (2.0e-3, 0.04, 0.5, 1.0e6)]
 CANDIDATE_KNOB = "default candidate"
 #: candidate UCS zone sizes [m], run with the UCS example's loading (its approach stage and
 #: platen velocity) on every UCS seed by ``--only candidates --cases ucs``
@@ -96,27 +98,35 @@ def ucs_candidate_label(zone: float) -> str:
 #: reference itself moves under a perturbation that should not matter, the floor of any
 #: per-seed comparison against it
 REF_CHECK_KNOB = "reference check"
-#: the direct shear example as it is now (its damping names the "damping" check below)
+#: the direct shear example as it is now
 _DS_EX = load_scene(ROOT / "examples" / "direct_shear.toml")
+#: The damping of the "damping" and "slow_damping" checks, pinned: 0.6 was the direct shear
+#: example's from session 9 to 16, and every cached run of those checks was made with it
+#: (the example has had 0.4 since session 17; a label taken from it would silently name
+#: another run). The slow one is the converged reference at 0.3 MPa.
+SLOW_REF_DAMPING = 0.6
 #: name -> (label, overrides on the reference, cases it runs on). "timestep" is a change
-#: that should not move a converged answer; "damping" is the direct shear example's own
-#: local damping (0.6; the reference runs with the scene default 0.8 cached before the
-#: example changed), to tell how much of the default's bias is the damping's and how much
-#: the reference's.
+#: that should not move a converged answer; "damping" is the reference with the damping of
+#: the example of sessions 9-16, to tell how much of the default's bias is the damping's
+#: and how much the reference's.
 REF_CHECKS = {
     "timestep": ("time-step safety 0.7", {"solver.time_step_safety": 0.7}, ("ds", "ucs")),
-    "damping": (f"damping {_DS_EX.solver.damping_coefficient:g}",
-                {"solver.damping_coefficient": _DS_EX.solver.damping_coefficient}, ("ds",)),
-    # half the reference's loading velocity, with the reference's damping and with the
-    # example's: is a slower reference settled in the damping?
+    "damping": (f"damping {SLOW_REF_DAMPING:g}",
+                {"solver.damping_coefficient": SLOW_REF_DAMPING}, ("ds",)),
+    # half the reference's loading velocity, with the reference's damping and with 0.6:
+    # is a slower reference settled in the damping?
     "slow": (f"0.005 m/s, damping {REF_DAMPING:g}", {"test.shear_velocity": 0.005}, ("ds",)),
-    "slow_damping": (f"0.005 m/s, damping {_DS_EX.solver.damping_coefficient:g}",
+    "slow_damping": (f"0.005 m/s, damping {SLOW_REF_DAMPING:g}",
                      {"test.shear_velocity": 0.005,
-                      "solver.damping_coefficient": _DS_EX.solver.damping_coefficient},
+                      "solver.damping_coefficient": SLOW_REF_DAMPING},
                      ("ds",)),
+    # session 17: is the slow reference settled in the damping down to 0.4 too?
+    "slow_damping04": ("0.005 m/s, damping 0.4",
+                       {"test.shear_velocity": 0.005, "solver.damping_coefficient": 0.4},
+                       ("ds",)),
 }
 #: (check, check it is compared against) rendered in the reference table as well
-REF_CHECK_PAIRS = [("slow_damping", "slow")]
+REF_CHECK_PAIRS = [("slow_damping", "slow"), ("slow_damping04", "slow_damping")]
 
 
 def candidate_label(zone: float, velocity: float, damping: float | None = None,
@@ -431,8 +441,9 @@ def tables(cache, seeds, knob_cases=KNOB_CASES) -> str:
         out += ["", "## The reference against itself", "",
                 "The reference run repeated with one setting changed (`--only refcheck "
                 "--refchecks NAMES`), against the reference: a time step that should not "
-                "move a converged answer (the floor of any per-seed error), and the direct "
-                "shear example's damping.", "",
+                "move a converged answer (the floor of any per-seed error), and other "
+                "dampings (0.6, the direct shear example's in sessions 9-16; 0.4, its own "
+                "since session 17).", "",
                 "| case | repeat | difference mean (max) | bias (standard error) | "
                 "per seed [%] | CPU [s] | seeds |",
                 "|---|---|---|---|---|---|---|", *chk]
