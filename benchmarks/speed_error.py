@@ -37,9 +37,9 @@ FIGURE = ROOT / "docs" / "figures" / "speed_error.png"
 #: (docs/performance.md says what was and was not run)
 REF_ZONE = 1.6e-3
 #: The local damping is pinned at 0.8, the value every cached reference run was made with:
-#: the direct shear example has had 0.6 since 2026-12-13 22:21, and a reference that took
-#: the example's damping would silently become another reference (the "damping" check below
-#: runs the reference with the example's damping on purpose).
+#: the direct shear example had 0.6 from 2026-12-13 22:21 and has 0.4 since session 17, and
+#: a reference that took the example's damping would silently become another reference
+#: (the "damping" checks below run the reference with other dampings on purpose).
 REF_DAMPING = 0.8
 #: The direct shear reference moves at a constant velocity: the example has scaled its
 #: velocity with sqrt(normal stress) since session 16, and a reference that took that
