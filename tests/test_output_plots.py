@@ -90,7 +90,8 @@ def test_history_rows_as_a_list_of_dicts():
 
 def test_a_long_title_is_wrapped_inside_the_figure():
     """A scene's title with the test's parameters appended used to run past both edges of
-    the direct shear figure (the demo's own title did). The title must lie inside it."""
+    the direct shear figure (the demo's own title did). Titles are drawn with matplotlib's
+    ``wrap=True``, which breaks them at the figure's edges; the drawn title must lie inside."""
     u = np.linspace(0.0, 2e-3, N)
     h = {"shear_displacement": u, "shear_stress": 1e9 * u, "normal_displacement": 0.1 * u,
          "normal_stress": np.full(N, 1e6)}
@@ -100,5 +101,3 @@ def test_a_long_title_is_wrapped_inside_the_figure():
     box = fig.axes[0].title.get_window_extent()
     frame = fig.bbox
     assert box.x0 >= frame.x0 and box.x1 <= frame.x1, (box, frame)
-    # nothing of the text is dropped, only line breaks added
-    assert fig.axes[0].get_title().replace("\n", " ").startswith(title)

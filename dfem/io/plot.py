@@ -18,17 +18,6 @@ def _plt():
     return plt
 
 
-def _set_title(ax, text: str) -> None:
-    """The axes' title, wrapped onto as many lines as the figure's width needs: a scene's
-    title with the test's parameters appended can be longer than the figure is wide, and
-    matplotlib would cut it off at the edges."""
-    import textwrap
-
-    width_in = ax.figure.get_size_inches()[0]
-    # about 11 characters of 10-point text per inch, less a margin
-    ax.set_title(textwrap.fill(str(text), max(20, int(width_in * 11) - 6)), fontsize=10)
-
-
 def plot_tessellation(tess, mesh=None, path: str | Path | None = None, *, title: str = ""):
     """Blocks outlined in black, joints in red (open joints dashed), zones in light grey."""
     from matplotlib.collections import LineCollection
@@ -57,8 +46,9 @@ def plot_tessellation(tess, mesh=None, path: str | Path | None = None, *, title:
     ax.autoscale_view()
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    _set_title(
-        ax, title or f"{len(tess.blocks)} blocks" + (f", {mesh.zone_count} zones" if mesh else "")
+    ax.set_title(
+        title or f"{len(tess.blocks)} blocks" + (f", {mesh.zone_count} zones" if mesh else ""),
+        wrap=True,
     )
     fig.tight_layout()
     if path is not None:
@@ -118,7 +108,7 @@ def plot_stress_strain(history, path: str | Path | None = None, *, title: str = 
     _mark_peak(ax, eps * 1e3, s, "{:.2f} MPa")
     ax.set_xlabel("strain [10$^{-3}$]")
     ax.set_ylabel("axial stress [MPa]")
-    _set_title(ax, title or "Uniaxial compression")
+    ax.set_title(title or "Uniaxial compression", wrap=True)
     ax.grid(alpha=0.3)
     return _finish(fig, path)
 
@@ -144,7 +134,7 @@ def plot_direct_shear(history, path: str | Path | None = None, *, title: str = "
     sn = h.get("normal_stress")
     sub = (f", normal stress {np.nanmedian(sn) * 1e-6:.2f} MPa"
            if sn is not None and len(sn) and np.any(np.isfinite(sn)) else "")
-    _set_title(ax, (title or "Direct shear") + sub)
+    ax.set_title((title or "Direct shear") + sub, wrap=True)
     ax.grid(alpha=0.3)
     if dil:
         ax2 = axes[1, 0]
@@ -170,7 +160,7 @@ def plot_crack_counts(history, path: str | Path | None = None, *, x: str = "time
     ax.plot(xv, nt + ns, color="k", lw=1.0, ls="--", label="total")
     ax.set_xlabel("time [ms]" if x == "time" else x)
     ax.set_ylabel("failed contacts")
-    _set_title(ax, title or "Cracks")
+    ax.set_title(title or "Cracks", wrap=True)
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     return _finish(fig, path)
@@ -209,7 +199,7 @@ def plot_energy(energy, path: str | Path | None = None, *, title: str = ""):
                 label="residual")
     ax.set_xlabel("time [ms]")
     ax.set_ylabel("energy [J/m]")
-    _set_title(ax, title or "Energy budget")
+    ax.set_title(title or "Energy budget", wrap=True)
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     return _finish(fig, path)
@@ -268,7 +258,7 @@ def plot_envelope(normal_stress, shear_stress, path: str | Path | None = None, *
     ax.set_ylim(bottom=0)
     ax.set_xlabel("normal stress [MPa]")
     ax.set_ylabel("peak shear stress [MPa]")
-    _set_title(ax, title or "Strength envelope")
+    ax.set_title(title or "Strength envelope", wrap=True)
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     return _finish(fig, path)
@@ -310,5 +300,5 @@ def plot_crack_map(node_x, zone_nodes, contacts=None, path: str | Path | None = 
     ax.autoscale_view()
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    _set_title(ax, title or "Crack map")
+    ax.set_title(title or "Crack map", wrap=True)
     return _finish(fig, path)
