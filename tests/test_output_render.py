@@ -101,6 +101,38 @@ def test_crack_map_png_shows_tension_and_shear_colours(broken, tmp_path):
     assert _pixels(path, SHEAR_RGB) > 100
 
 
+def test_crack_map_legend_lies_inside_the_picture(broken, tmp_path, monkeypatch):
+    """All four legend labels are drawn whole in a picture of the demo's size (1600 x 1346
+    px): no ink in the right-most columns beside the legend. VTK's legend box scaled its
+    text with the picture's height and let "joint / unbonded" run past the edge there."""
+    model, state, contacts = broken
+    layers = render.crack_layers
+
+    def four_layers(grid):  # the fixture has no joints: show its intact flaws as "other" too
+        out = layers(grid)
+        return {**out, "other": out["intact"]}
+
+    plotter = render._plotter
+
+    def demo_size(bounds, width=render.WIDTH):
+        p = plotter(bounds, width)
+        p.window_size = (1600, 1346)  # the demo's crack map (examples/direct_shear.toml)
+        return p
+
+    monkeypatch.setattr(render, "crack_layers", four_layers)
+    monkeypatch.setattr(render, "_plotter", demo_size)
+    blocks = render.blocks_grid(model, state)
+    lines = render.contacts_grid(contact_arrays(contacts, state.node_x))
+    img = np.asarray(Image.open(render.render_crack_map(
+        blocks, lines, tmp_path / "crack_map.png")).convert("RGB")).astype(int)
+    assert img.shape[:2] == (1346, 1600)
+    ink = np.abs(img - 255).sum(axis=2) > 30
+    top = ink[:250]  # the legend's rows (the specimen starts lower)
+    assert top[:, 1200:].sum() > 500  # the legend is there
+    # 10 px: the text must end before the edge, not touch it
+    assert not top[:, -10:].any()
+
+
 def test_field_views_are_not_blank(broken, tmp_path):
     model, state, contacts = broken
     blocks = render.blocks_grid(model, state)

@@ -42,6 +42,10 @@ CRACK_STYLE = {  # layer -> (colour, line width [px], legend label)
     "shear": ("#1f77b4", 4.0, "shear crack"),
 }
 WIDTH = 1600  #: picture width [px]; the height follows the specimen's aspect ratio
+LEGEND_FONT = 12  #: crack map legend font size [pt]
+#: the legend's left edge from the picture's right edge [px]: room for the longest label
+#: ("joint / unbonded", about 200 px at LEGEND_FONT) and a margin
+LEGEND_RIGHT_PX = 260
 
 
 # ---------------------------------------------------------------------------- datasets
@@ -132,8 +136,14 @@ def render_crack_map(blocks, contacts=None, path=None, *, title: str = "",
             continue
         color, lw, label = CRACK_STYLE[name]
         p.add_mesh(g, color=color, line_width=lw, lighting=False, label=label)
-    if any(layers[k] is not None for k in layers):
-        p.add_legend(bcolor="white", face="line", loc="upper right", size=(0.16, 0.1))
+    # the legend as text lines at fixed pixel positions: VTK's legend box scales its text
+    # to the box height and lets long labels ("joint / unbonded") run past the window edge
+    w, h = p.window_size
+    shown = [k for k in ("intact", "other", "shear", "tension") if layers[k] is not None]
+    for i, name in enumerate(shown):
+        color, _, label = CRACK_STYLE[name]
+        p.add_text(f"\u2014 {label}", position=(w - LEGEND_RIGHT_PX, h - 60 - 26 * i),
+                   font_size=LEGEND_FONT, color=color)
     if title:
         p.add_text(title, font_size=10, color="black", position="upper_left")
     _frame_camera(p, b)
