@@ -6,11 +6,14 @@ core; not part of ``make bench``). Options: ``--normal-stress 0.3e6,1.2e6,2.4e6`
 ``tessellation.outer`` mode -- ``whole`` blocks outside the band or the ``voronoi`` blocks
 kept there and only zoned coarser --, the band width as a fraction of the specimen height H
 and ``mesh.outer_zone_size`` as a multiple of ``mesh.zone_size``; then optionally
-``:EDGE`` (``tessellation.outer_edge_length`` / ``edge_length``) and ``:gG``
-(``mesh.grading`` = G)), ``--seeds 1``,
+``:EDGE`` (``tessellation.outer_edge_length`` / ``edge_length``), ``:gG``
+(``mesh.grading`` = G) and ``:qQ`` (``solver.mass_scaling_quantile`` = Q)), ``--seeds 1``,
 ``--repeat N`` (run each case N times and keep the shortest loop time: the machine is
 shared, the peak is deterministic and checked equal), ``--out DIR`` (run folders; default a
-temporary one).
+temporary one), ``--set KEY=VALUE`` (repeatable: added to every case, the full model's
+too), ``--full-from JSON[,JSON]`` (read the full model's rows from earlier reports
+instead of running them: the full model repeats to the digit, and the first case's full
+model is still run and must give the report's peak exactly, or the script stops).
 
 Every case is one ``dfem run examples/direct_shear.toml -o DIR --set ... --quiet`` in its own
 process, one at a time, on one thread (``solver.threads=1``), with ``solver.mass_scaling=true``
@@ -95,14 +98,23 @@ def main(argv=None) -> dict:
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--out", default=None)
     ap.add_argument("--json", default=str(OUT))
+    ap.add_argument("--full-from", default=None)
+    ap.add_argument("--set", action="append", default=[], dest="extra",
+                    help="KEY=VALUE for every case, full and band (e.g. "
+                         "solver.contact_integration=\"consistent\")")
     a = ap.parse_args(argv)
+    known = {}  # case -> the full model's row of an earlier report (--full-from)
+    for f in [x for x in (a.full_from or "").split(",") if x.strip()]:
+        for r in json.loads(Path(f).read_text())["rows"]:
+            if r["band_width_H"] is None:
+                known[r["case"]] = r
     out = Path(a.out) if a.out else Path(tempfile.mkdtemp(prefix="dfem_band_"))
     cases = []
     for k in _floats(a.k):
         for sn in _floats(a.normal_stress):
             for seed in [int(s) for s in _floats(a.seeds)]:
                 common = [f"test.normal_stress={sn}", f"joints.0.persistence={k}",
-                          f"tessellation.seed={seed}"]
+                          f"tessellation.seed={seed}", *a.extra]
                 tag = f"k{k:g}_sn{sn / 1e6:g}_s{seed}"
                 cases.append((tag, "full", None, None, common, None))
                 for item in [x.strip() for x in a.settings.split(",") if x.strip()]:
@@ -110,7 +122,8 @@ def main(argv=None) -> dict:
                     # [:gGRADING] (mesh.grading, e.g. g0.5)
                     mode, bw, ox, *rest = item.split(":")
                     grading = [float(x[1:]) for x in rest if x.startswith("g")]
-                    ef = [x for x in rest if not x.startswith("g")]
+                    quantile = [float(x[1:]) for x in rest if x.startswith("q")]
+                    ef = [x for x in rest if not x.startswith(("g", "q"))]
                     bw, ox = float(bw), float(ox)
                     sets = common + [f"tessellation.band_width={bw * H:.6g}",
                                      f"mesh.outer_zone_size={ox * ZONE:.6g}",
@@ -122,6 +135,9 @@ def main(argv=None) -> dict:
                     if grading:
                         sets.append(f"mesh.grading={grading[0]:g}")
                         setting += f", graded {grading[0]:g}"
+                    if quantile:
+                        sets.append(f"solver.mass_scaling_quantile={quantile[0]:g}")
+                        setting += f", step quantile {quantile[0]:g}"
                     cases.append((tag, setting, bw, ox, sets, mode))
     rows = []
     report = {
@@ -139,9 +155,21 @@ def main(argv=None) -> dict:
         full = {}
         # every repeat runs the whole list, so a busy spell of the shared machine slows
         # one run of each case rather than all runs of one case
+        checked = False
         for tag, setting, bw, ox, sets, mode in cases:
             name = tag + "_" + setting.replace(" ", "").replace(",", "_")
+            if bw is None and tag in known and checked:
+                full[tag] = known[tag]
+                rows.append(known[tag])
+                print(f"{tag:22s} full: read from --full-from", flush=True)
+                continue
             r = run_case(out / name, sets)
+            if bw is None and tag in known:  # the check that the full model still repeats
+                if r["peak_shear_stress"] != known[tag]["peak_shear_stress"]:
+                    raise RuntimeError(f"{tag}: the full model's peak {r['peak_shear_stress']!r}"
+                                       f" differs from --full-from's "
+                                       f"{known[tag]['peak_shear_stress']!r}")
+                checked = True
             # the same process with (almost) no shearing: import, setup, consolidation and
             # pictures, so process_cpu_s - overhead_cpu_s is the CPU time of the shear loop
             stub = run_case(out / (name + "_stub"), sets + [f"test.max_shear_displacement={STUB}"])

@@ -1,0 +1,150 @@
+"""The elastic shear stiffness of the band model against the full model.
+
+Run: ``.venv/bin/python benchmarks/band_stiffness.py`` (about 2 minutes; not part of
+``make bench``). Options: ``--seeds 1`` (comma list), ``--json PATH``.
+
+Why: most peaks of the band study (``benchmarks/band_model.py``) are read at the end of
+the 2 mm of shear, where the curve still rises, so a band model that is stiffer than the
+full model reads higher there. This study takes the flaws' strength away (cohesion and
+tensile strength 1 GPa: no flaw breaks) and shears the example at 2.4 MPa, k = 0, to
+0.3 mm, so the shear stress at a given shear displacement measures the specimen's elastic
+stiffness and nothing else. Each model's stress is compared with the full model's of the
+same variant:
+
+- ``full`` (the example), ``band 1x`` (a 0.3 H band with the example's zones outside too:
+  the same mesh, so it must give the full model to the digit), ``band 4x`` / ``band 16x``
+  (0.3 H band, 4x / 16x zones outside), ``band 16x g0.1`` (with ``mesh.grading = 0.1``),
+  ``full 4 mm`` (4 mm zones everywhere);
+- the same full / band 16x pair with the rock 10x stiffer (``E x 10``: the blocks nearly
+  rigid, only the flaws' springs deform) and with the flaws' springs 10x stiffer
+  (``k x 10``).
+
+Every case is one ``dfem run examples/direct_shear.toml`` with ``solver.threads=1`` and
+no VTU frames; the shear stress is read from its ``history.csv``. Writes
+``benchmarks/results/band_stiffness.json`` and prints the table of docs/performance.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENE = ROOT / "examples" / "direct_shear.toml"
+OUT = ROOT / "benchmarks" / "results" / "band_stiffness.json"
+DFEM = Path(sys.executable).with_name("dfem")
+H = 0.05  #: specimen height of examples/direct_shear.toml [m]
+ZONE = 2.0e-3  #: its mesh.zone_size [m]
+READ_AT = (0.1e-3, 0.3e-3)  #: shear displacements the stress is read at [m]
+BASE = [
+    "solver.mass_scaling=true",
+    "solver.threads=1",
+    "output.vtu_every=0",
+    "test.normal_stress=2.4e6",
+    "joints.0.persistence=0",
+    # no flaw breaks: the response is the elastic assembly's (bonded flaws' springs and
+    # the blocks)
+    "materials.flaw.cohesion=1e9",
+    "materials.flaw.tensile_strength=1e9",
+    f"test.max_shear_displacement={READ_AT[-1]:g}",
+]
+
+
+def _band(factor: float, grading: float | None = None) -> list[str]:
+    out = [f"tessellation.band_width={0.3 * H:g}", f"mesh.outer_zone_size={factor * ZONE:g}"]
+    return out + ([f"mesh.grading={grading:g}"] if grading else [])
+
+
+E10 = ["materials.rock.young_modulus=4.5e10"]
+K10 = ["materials.flaw.normal_stiffness=4e11", "materials.flaw.shear_stiffness=2e11"]
+#: (variant, model, sets): each model is compared with the "full" model of its variant
+MODELS = [
+    ("example", "full", []),
+    ("example", "band 1x", _band(1.0)),
+    ("example", "band 4x", _band(4.0)),
+    ("example", "band 16x", _band(16.0)),
+    ("example", "band 16x g0.1", _band(16.0, 0.1)),
+    ("example", "full 4 mm", ["mesh.zone_size=0.004"]),
+    ("E x 10", "full", E10),
+    ("E x 10", "band 16x", E10 + _band(16.0)),
+    ("k x 10", "full", K10),
+    ("k x 10", "band 16x", K10 + _band(16.0)),
+]
+
+
+def run(outdir: Path, sets: list[str]) -> dict:
+    cmd = [str(DFEM), "run", str(SCENE), "-o", str(outdir), "--quiet"]
+    for s in BASE + sets:
+        cmd += ["--set", s]
+    env = {**os.environ, "NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+    subprocess.run(cmd, check=True, env=env)
+    res = json.loads((outdir / "result.json").read_text())
+    with open(outdir / "history.csv", newline="") as f:
+        hist = [(float(r["shear_displacement"]), float(r["shear_stress"]))
+                for r in csv.DictReader(f)]
+    taus = []
+    for d in READ_AT:  # the history row nearest to d (rows every 100 cycles: ~1 um apart)
+        taus.append(min(hist, key=lambda h, d=d: abs(h[0] - d))[1])
+    return {"zones": res["zones"], "contacts": res["contacts"], "cycles": res["cycles"],
+            "shear_stress": taus}
+
+
+def main(argv=None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--seeds", default="1")
+    ap.add_argument("--json", default=str(OUT))
+    a = ap.parse_args(argv)
+    out = Path(tempfile.mkdtemp(prefix="dfem_band_stiffness_"))
+    rows = []
+    for seed in [int(s) for s in a.seeds.split(",") if s.strip()]:
+        full = {}
+        for variant, model, sets in MODELS:
+            name = f"s{seed}_{variant}_{model}".replace(" ", "")
+            r = run(out / name, sets + [f"tessellation.seed={seed}"])
+            r.update({"seed": seed, "variant": variant, "model": model, "sets": sets})
+            if model == "full":
+                full[variant] = r
+            f = full[variant]
+            r["ratio"] = [t / tf for t, tf in zip(r["shear_stress"], f["shear_stress"],
+                                                   strict=True)]
+            rows.append(r)
+            print(f"seed {seed} {variant:8s} {model:14s} zones {r['zones']:5d} contacts "
+                  f"{r['contacts']:5d}  tau " + "  ".join(
+                      f"{t / 1e6:.4f} MPa ({100 * (q - 1):+.1f} %)"
+                      for t, q in zip(r["shear_stress"], r["ratio"], strict=True)),
+                  flush=True)
+    report = {"command": "python benchmarks/band_stiffness.py " + " ".join(argv or sys.argv[1:]),
+              "date": time.strftime("%Y-%m-%d %H:%M"), "scene": str(SCENE.relative_to(ROOT)),
+              "base_sets": BASE, "read_at_m": list(READ_AT), "rows": rows}
+    Path(a.json).parent.mkdir(parents=True, exist_ok=True)
+    Path(a.json).write_text(json.dumps(report, indent=1) + "\n")
+    print(markdown(report))
+    return report
+
+
+def markdown(report: dict) -> str:
+    """The table of docs/performance.md from a report."""
+    mm = [f"{1e3 * d:g} mm" for d in report["read_at_m"]]
+    out = ["| seed | variant | model | zones | contacts | " + " | ".join(
+        f"shear stress at {m} [MPa] (against full)" for m in mm) + " |",
+        "|---:|---|---|---:|---:|" + "---:|" * len(mm)]
+    for r in report["rows"]:
+        cells = " | ".join(f"{t / 1e6:.4f} ({100 * (q - 1):+.1f} %)"
+                           for t, q in zip(r["shear_stress"], r["ratio"], strict=True))
+        out.append(f"| {r['seed']} | {r['variant']} | {r['model']} | {r['zones']:,} | "
+                   f"{r['contacts']:,} | {cells} |")
+    return "\n".join(out)
+
+
+if __name__ == "__main__":
+    if len(sys.argv) == 3 and sys.argv[1] == "--markdown":
+        print(markdown(json.loads(Path(sys.argv[2]).read_text())))
+    else:
+        main()
