@@ -200,6 +200,11 @@ class SolverSpec(_Strict):
     #: with mass_scaling: the step is the one of the node at this quantile of the node
     #: steps; only the nodes with shorter steps get heavier (lab tests)
     mass_scaling_quantile: Annotated[float, Field(gt=0.0, le=1.0)] = 0.5
+    #: how a contact point's force integrates the traction along the block boundary:
+    #: "lumped" (its own traction times its tributary length, the trapezoid rule) or
+    #: "consistent" (linear between neighbouring points: exact for a linear gap, so a
+    #: flaw's rotation stiffness does not depend on how finely the zones sample it)
+    contact_integration: Literal["lumped", "consistent"] = "lumped"
     threads: Annotated[int, Field(ge=0, le=256)] = 0
 
 

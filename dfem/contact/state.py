@@ -65,6 +65,8 @@ class Contacts:
         self.params = np.zeros(kc.P_SIZE)
         self.params[kc.P_SKIN] = self.skin
         self.ctr = np.zeros(kc.C_SIZE, np.int64)
+        #: node -> first contact, scratch of the consistent integration (-1 between steps)
+        self.node_head = np.full(model.node_count, -1, np.int64)
         self._alloc(int(capacity))
         self.x_ref = np.array(model.node_x0, dtype=np.float64)
         self._cracks: list[tuple] = []
@@ -229,6 +231,9 @@ class Contacts:
         # contacts at a time: no history
         self.crow_in = np.zeros((12, kc.CONTACT_BLOCK))
         self.crow_out = np.zeros((6, kc.CONTACT_BLOCK))
+        # scratch of the consistent integration (kc.consistent_forces)
+        self.cnext = np.zeros(cap, np.int64)
+        self.cdf = np.zeros((cap, 2))
 
     @property
     def capacity(self) -> int:
@@ -248,7 +253,28 @@ class Contacts:
         et = self.et
         return (self.ci, self.cp, self.cs, self.cm, self.cside, self.cfo, et["edge_nodes"],
                 et["edge_next"], et["edge_prev"], et["node_bwd"], et["node_fwd"], self.x_ref,
-                et["bnodes"], self.params, self.ctr, self.crow_in, self.crow_out)
+                et["bnodes"], self.params, self.ctr, self.crow_in, self.crow_out,
+                et["edge_block"], et["edge_len0"], self.node_head, self.cnext, self.cdf)
+
+    #: the values of ``solver.contact_integration``
+    INTEGRATIONS = ("lumped", "consistent")
+
+    def set_integration(self, mode: str) -> None:
+        """How a contact point's force integrates the traction along its boundary:
+        "lumped" (its own traction times its tributary length: the trapezoid rule) or
+        "consistent" (the traction interpolated linearly between neighbouring points:
+        exact for a linear gap; :func:`dfem.kernels.contacts.consistent_forces`)."""
+        from dfem.errors import DfemInputError
+
+        if mode not in self.INTEGRATIONS:
+            raise DfemInputError("solver.contact_integration", mode,
+                                 f"one of {list(self.INTEGRATIONS)}")
+        n_def = int(self.model.deformable_node_count)
+        self.params[kc.P_CONS] = float(n_def + 1) if mode == "consistent" else 0.0
+
+    @property
+    def integration(self) -> str:
+        return "consistent" if self.params[kc.P_CONS] > 0.0 else "lumped"
 
     def set_run(self, dt: float, *, parallel: bool = False, time: float | None = None,
                 step: int | None = None) -> None:

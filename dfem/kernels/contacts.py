@@ -40,6 +40,12 @@ CS_SN, CS_TAU, CS_XI, CS_US, CS_FTIME, CS_FX, CS_FY, CS_UN = 0, 1, 2, 3, 4, 5, 6
 CM_BONDED, CM_MODE, CM_FAIL = 0, 1, 2
 # params (float64) entries
 P_DT, P_TIME, P_SKIN, P_WFRIC, P_EREL, P_PAR, P_REMOVE = 0, 1, 2, 3, 4, 5, 6
+#: 0: each contact point's force is its own traction times its tributary length (springs
+#: lumped at the nodes, the trapezoid rule along an interface); n_def + 1 > 0: the
+#: consistent integration of the traction interpolated linearly between neighbouring
+#: points (:func:`consistent_forces`), for the contacts of the first n_def (deformable)
+#: nodes
+P_CONS = 7
 P_SIZE = 8
 # ctr (int64) entries
 C_COUNT, C_FLAG, C_STEP, C_NTEN, C_NSHEAR, C_EVENTS = 0, 1, 2, 3, 4, 5
@@ -402,14 +408,15 @@ def contact_forces_par(n, node_x, node_v, edges, ci, cp, cs, cm, cside, cfo, dt,
 # specimen's 1,300 contacts cost as much as the contacts themselves).
 @njit(cache=True, parallel=True, error_model="numpy")
 def contact_forces_ser(n, node_x, node_v, node_fc, edges, ci, cp, cs, cm, cside, cfo, dt, step,
-                       time, rin, rout):
+                       time, rin, rout, scatter):
     """Serial :func:`contact_forces_par` with the scatter of
     :func:`scatter_contact_forces` fused into the same loop (same order of additions into
     ``node_fc``, so the same numbers); returns the same tuple. The scatter takes the
     node, edge nodes, xi and force from :func:`contact_one` (the values it stores).
     The first projection of every contact is formed beforehand, vectorised, a block of
     CONTACT_BLOCK contacts at a time (:func:`contact_rows` into the scratch rows ``rin``,
-    ``rout``)."""
+    ``rout``). ``scatter`` False: the forces only go into ``cfo`` (the consistent
+    integration adds to them before :func:`scatter_contact_forces`)."""
     nt = 0
     nsh = 0
     w = 0.0
@@ -433,13 +440,83 @@ def contact_forces_ser(n, node_x, node_v, node_fc, edges, ci, cp, cs, cm, cside,
                 nt += 1
             else:
                 nsh += 1
-        node_fc[i, 0] += fx
-        node_fc[i, 1] += fy
-        node_fc[p, 0] -= (1.0 - s) * fx
-        node_fc[p, 1] -= (1.0 - s) * fy
-        node_fc[q, 0] -= s * fx
-        node_fc[q, 1] -= s * fy
+        if scatter:
+            node_fc[i, 0] += fx
+            node_fc[i, 1] += fy
+            node_fc[p, 0] -= (1.0 - s) * fx
+            node_fc[p, 1] -= (1.0 - s) * fy
+            node_fc[q, 0] -= s * fx
+            node_fc[q, 1] -= s * fy
     return nt, nsh, w, nl
+
+
+@njit(cache=True, error_model="numpy")
+def _neighbour(j, tb, bit, ci, cside, edge_block, head, nxt):
+    """The contact of node ``j`` against block ``tb`` that carries node side ``bit``, or -1."""
+    k = head[j]
+    while k >= 0:
+        if edge_block[ci[k, CI_EDGE]] == tb and (cside[k] & bit) != 0:
+            return k
+        k = nxt[k]
+    return -1
+
+
+@njit(cache=True, error_model="numpy")
+def consistent_forces(n, n_def, ci, cp, cside, cfo, edge_nodes, edge_block, edge_len0,
+                      node_bwd, node_fwd, head, nxt, cdf):
+    """Consistent integration of the contact tractions along the block boundaries.
+
+    ``cfo`` holds each point's lumped force, its traction t times its tributary length
+    (the trapezoid rule). Over a boundary segment of half-length h between points a and b
+    against the same block, with t interpolated linearly between them, the consistent
+    nodal force of a is ``h w (4 t_a + 2 t_b) / 3 / 2`` = the lumped ``h w t_a`` plus
+    ``h w (t_b - t_a) / 3``: this adds that term for each side of each point whose
+    neighbour exists (otherwise that side stays lumped). Exact for a gap linear along the
+    segment, so a relative rotation of two blocks meets ``kn L^3 / 12`` at any sampling,
+    where the lumped points give ``kn L^3 / 12 (1 + 2 / n^2)`` for n segments. The force
+    on each segment's two points sums to the lumped one, and the row sums of the implied
+    stiffness are the lumped ones (the step bound holds). Only the points of deformable
+    nodes (``< n_def``); ``head`` (nodes) must be -1 on entry and is again on exit, ``nxt``
+    and ``cdf`` are scratch."""
+    for c in range(n):
+        head[ci[c, CI_NODE]] = -1
+    for c in range(n):
+        i = ci[c, CI_NODE]
+        nxt[c] = head[i]
+        head[i] = c
+    third = 1.0 / 3.0
+    for c in range(n):
+        cdf[c, 0] = 0.0
+        cdf[c, 1] = 0.0
+        i = ci[c, CI_NODE]
+        lw = cp[c, CP_LW]
+        sides = cside[c]
+        if i >= n_def or lw <= 0.0:
+            continue
+        hb = 0.5 * edge_len0[node_bwd[i]] if (sides & 1) != 0 else 0.0
+        hf = 0.5 * edge_len0[node_fwd[i]] if (sides & 2) != 0 else 0.0
+        if hb + hf <= 0.0:
+            continue
+        w = lw / (hb + hf)
+        tx = cfo[c, 0] / lw
+        ty = cfo[c, 1] / lw
+        tb = edge_block[ci[c, CI_EDGE]]
+        if hf > 0.0:  # the segment starting at i: its end node's point carries side 1
+            k = _neighbour(edge_nodes[node_fwd[i], 1], tb, 1, ci, cside, edge_block, head, nxt)
+            if k >= 0 and cp[k, CP_LW] > 0.0:
+                f = third * hf * w
+                cdf[c, 0] += f * (cfo[k, 0] / cp[k, CP_LW] - tx)
+                cdf[c, 1] += f * (cfo[k, 1] / cp[k, CP_LW] - ty)
+        if hb > 0.0:  # the segment ending at i: its start node's point carries side 2
+            k = _neighbour(edge_nodes[node_bwd[i], 0], tb, 2, ci, cside, edge_block, head, nxt)
+            if k >= 0 and cp[k, CP_LW] > 0.0:
+                f = third * hb * w
+                cdf[c, 0] += f * (cfo[k, 0] / cp[k, CP_LW] - tx)
+                cdf[c, 1] += f * (cfo[k, 1] / cp[k, CP_LW] - ty)
+    for c in range(n):
+        cfo[c, 0] += cdf[c, 0]
+        cfo[c, 1] += cdf[c, 1]
+        head[ci[c, CI_NODE]] = -1
 
 
 @njit(cache=True, error_model="numpy")
@@ -492,8 +569,10 @@ def contact_step(node_x, node_v, node_fc, contacts):
     """THE per-step contact call (slot of :func:`dfem.kernels.interactions.interaction_forces`).
 
     ``contacts = (ci, cp, cs, cm, cside, cfo, edge_nodes, edge_next, edge_prev, node_bwd,
-    node_fwd, x_ref, bnodes, params, ctr, rin, rout)`` (the last two: scratch rows
-    (12, CONTACT_BLOCK) and (6, CONTACT_BLOCK) of :func:`contact_rows`). Updates all
+    node_fwd, x_ref, bnodes, params, ctr, rin, rout, edge_block, edge_len0, head, nxt,
+    cdf)`` (``rin``, ``rout``: scratch rows (12, CONTACT_BLOCK) and (6, CONTACT_BLOCK) of
+    :func:`contact_rows`; ``head`` (nodes,) -1, ``nxt`` (cap,), ``cdf`` (cap, 2): scratch of
+    :func:`consistent_forces`). Updates all
     contacts, adds their forces into ``node_fc``, books
     failures and dissipated energy, and raises ``ctr[C_FLAG]`` when a boundary node has
     moved more than half the skin since the last broad-phase rebuild (the caller then ends
@@ -502,7 +581,7 @@ def contact_step(node_x, node_v, node_fc, contacts):
     (the step loop books it after its last step).
     """
     (ci, cp, cs, cm, cside, cfo, edge_nodes, edge_next, edge_prev, node_bwd, node_fwd, x_ref,
-     bnodes, params, ctr, rin, rout) = contacts
+     bnodes, params, ctr, rin, rout, edge_block, edge_len0, head, nxt, cdf) = contacts
     n = ctr[C_COUNT]
     dt = params[P_DT]
     step = ctr[C_STEP]
@@ -510,13 +589,20 @@ def contact_step(node_x, node_v, node_fc, contacts):
     edges = (edge_nodes, edge_next, edge_prev, node_bwd, node_fwd)
     # parallel runs (Contacts.set_run(parallel=True)): prange over contacts into their own
     # rows, then the serial scatter; serial runs: one loop without a thread region
+    # consistent integration (P_CONS): every force first, then the correction, then the
+    # scatter
+    cons = params[P_CONS] > 0.0
     if params[P_PAR] != 0.0:
         nt, nsh, w, nl = contact_forces_par(n, node_x, node_v, edges, ci, cp, cs, cm, cside,
                                             cfo, dt, step, time)
-        scatter_contact_forces(n, node_fc, edge_nodes, ci, cs, cfo)
     else:
         nt, nsh, w, nl = contact_forces_ser(n, node_x, node_v, node_fc, edges, ci, cp, cs, cm,
-                                            cside, cfo, dt, step, time, rin, rout)
+                                            cside, cfo, dt, step, time, rin, rout, not cons)
+    if cons:
+        consistent_forces(n, int(params[P_CONS]) - 1, ci, cp, cside, cfo, edge_nodes,
+                          edge_block, edge_len0, node_bwd, node_fwd, head, nxt, cdf)
+    if params[P_PAR] != 0.0 or cons:
+        scatter_contact_forces(n, node_fc, edge_nodes, ci, cs, cfo)
     ctr[C_NTEN] += nt
     ctr[C_NSHEAR] += nsh
     ctr[C_EVENTS] += nt + nsh

@@ -213,6 +213,7 @@ def build_common(
         body_material=body_material(bodies) if body_material else None,
     )
     s = scene.solver
+    contacts.set_integration(s.contact_integration)
     solver = Solver(
         model,
         damping=s.damping,
