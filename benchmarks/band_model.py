@@ -28,7 +28,9 @@ k and seed. Writes ``benchmarks/results/band_model.json``.
 
 ``--markdown JSON`` prints a report's table, ``--cost-model JSON`` its speed-ups from the
 counted zones, contacts and cycles, and ``--seed-summary JSON [JSON ...]`` each setting's
-bias and speed-ups over the seeds of one or more reports.
+bias and speed-ups over the seeds of one or more reports, ``--full-versus BASE.json[,...]
+OTHER.json[,...]`` the full and band models of the other reports against the base reports'
+full model (e.g. another ``--set``).
 """
 
 from __future__ import annotations
@@ -281,11 +283,39 @@ def seed_summary(reports: list[dict]) -> str:
     return "\n".join(out)
 
 
+def full_versus(base: list[dict], other: list[dict]) -> str:
+    """The full model and the band settings of ``other`` reports against the full model of
+    ``base`` reports (e.g. another solver option), case by case over the seeds both hold:
+    the mean signed error with its standard error."""
+    import statistics
+
+    ref = {r["case"]: r for rep in base for r in rep["rows"] if r["band_width_H"] is None}
+    groups: dict[tuple, list] = {}
+    for rep in other:
+        for r in rep["rows"]:
+            if r["case"] in ref:
+                k, sn, _seed = r["case"].split("_")
+                e = r["peak_shear_stress"] / ref[r["case"]]["peak_shear_stress"] - 1.0
+                groups.setdefault((k, sn, r["setting"]), []).append(e)
+    out = ["| case | model | seeds | against the base full model (standard error) |",
+           "|---|---|---:|---:|"]
+    for (k, sn, setting), es in sorted(groups.items(), key=lambda g: (g[0][0], float(
+            g[0][1][2:]), g[0][2])):
+        se = statistics.stdev(es) / len(es) ** 0.5 if len(es) > 1 else float("nan")
+        out.append(f"| k = {k[1:]}, {sn[2:]} MPa | {setting} | {len(es)} | "
+                   f"{100 * statistics.mean(es):+.2f} % ({100 * se:.2f}) |")
+    return "\n".join(out)
+
+
 if __name__ == "__main__":
     if len(sys.argv) == 3 and sys.argv[1] in ("--markdown", "--cost-model"):
         fn = markdown if sys.argv[1] == "--markdown" else cost_model
         print(fn(json.loads(Path(sys.argv[2]).read_text())))
     elif len(sys.argv) >= 3 and sys.argv[1] == "--seed-summary":
         print(seed_summary([json.loads(Path(f).read_text()) for f in sys.argv[2:]]))
+    elif len(sys.argv) == 4 and sys.argv[1] == "--full-versus":
+        def _load(arg):
+            return [json.loads(Path(f).read_text()) for f in arg.split(",")]
+        print(full_versus(_load(sys.argv[2]), _load(sys.argv[3])))
     else:
         main()

@@ -17,7 +17,9 @@ same variant:
   ``full 4 mm`` (4 mm zones everywhere);
 - the same full / band 16x pair with the rock 10x stiffer (``E x 10``: the blocks nearly
   rigid, only the flaws' springs deform) and with the flaws' springs 10x stiffer
-  (``k x 10``).
+  (``k x 10``);
+- full, band 16x (also graded) and 4 mm zones with ``solver.contact_integration =
+  "consistent"`` (``consistent``).
 
 Every case is one ``dfem run examples/direct_shear.toml`` with ``solver.threads=1`` and
 no VTU frames; the shear stress is read from its ``history.csv``. Writes
@@ -64,6 +66,7 @@ def _band(factor: float, grading: float | None = None) -> list[str]:
 
 E10 = ["materials.rock.young_modulus=4.5e10"]
 K10 = ["materials.flaw.normal_stiffness=4e11", "materials.flaw.shear_stiffness=2e11"]
+CONS = ['solver.contact_integration="consistent"']
 #: (variant, model, sets): each model is compared with the "full" model of its variant
 MODELS = [
     ("example", "full", []),
@@ -76,6 +79,10 @@ MODELS = [
     ("E x 10", "band 16x", E10 + _band(16.0)),
     ("k x 10", "full", K10),
     ("k x 10", "band 16x", K10 + _band(16.0)),
+    ("consistent", "full", CONS),
+    ("consistent", "band 16x", CONS + _band(16.0)),
+    ("consistent", "band 16x g0.1", CONS + _band(16.0, 0.1)),
+    ("consistent", "full 4 mm", CONS + ["mesh.zone_size=0.004"]),
 ]
 
 
