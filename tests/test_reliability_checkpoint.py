@@ -39,11 +39,15 @@ def _result(folder):
 
 
 # the tilting platen keeps its rotation at the end of consolidation in the stage, which the
-# checkpoint must carry for the platen_rotation column to continue
-@pytest.mark.parametrize("loading", ["platen", "tilting_platen"])
-def test_sigkill_then_resume_gives_the_uninterrupted_run(tmp_path, loading):
+# checkpoint must carry for the platen_rotation column to continue; the consistent contact
+# integration keeps a neighbour table and scratch rows that must fit the restored buffers
+@pytest.mark.parametrize("loading, integration", [("platen", "lumped"),
+                                                  ("tilting_platen", "lumped"),
+                                                  ("platen", "consistent")])
+def test_sigkill_then_resume_gives_the_uninterrupted_run(tmp_path, loading, integration):
     full, cut = tmp_path / "full", tmp_path / "cut"
-    fast = [*FAST, "--set", f'test.normal_loading="{loading}"']
+    fast = [*FAST, "--set", f'test.normal_loading="{loading}"',
+            "--set", f'solver.contact_integration="{integration}"']
     r = subprocess.run(cmd("run", EX / "direct_shear.toml", "-o", full, "--quiet", *fast),
                        capture_output=True, text=True, cwd=ROOT)
     assert r.returncode == 0, r.stderr

@@ -231,8 +231,13 @@ class Contacts:
         # contacts at a time: no history
         self.crow_in = np.zeros((12, kc.CONTACT_BLOCK))
         self.crow_out = np.zeros((6, kc.CONTACT_BLOCK))
-        # scratch of the consistent integration (kc.consistent_forces)
+        # the neighbour table of the consistent integration (kc.neighbour_table, made by
+        # kernel_args) and its scratch
+        self._fit_scratch(cap)
+
+    def _fit_scratch(self, cap: int) -> None:
         self.cnext = np.zeros(cap, np.int64)
+        self.cnb = np.full((cap, 2), -1, np.int64)
         self.cdf = np.zeros((cap, 2))
 
     @property
@@ -249,12 +254,18 @@ class Contacts:
 
     # ------------------------------------------------------------------ run interface
     def kernel_args(self) -> tuple:
-        """The tuple for :func:`dfem.kernels.contacts.contact_step` (rebuild after refresh)."""
+        """The tuple for :func:`dfem.kernels.contacts.contact_step` (rebuild after refresh); also
+        makes the neighbour table of the consistent integration for the current points."""
         et = self.et
+        if len(self.cnb) != self.capacity:  # buffers replaced (a checkpoint's restore)
+            self._fit_scratch(self.capacity)
+        kc.neighbour_table(self.count, self.ci, self.cside, et["edge_nodes"], et["edge_block"],
+                           et["node_bwd"], et["node_fwd"], self.node_head, self.cnext,
+                           self.cnb)
         return (self.ci, self.cp, self.cs, self.cm, self.cside, self.cfo, et["edge_nodes"],
                 et["edge_next"], et["edge_prev"], et["node_bwd"], et["node_fwd"], self.x_ref,
                 et["bnodes"], self.params, self.ctr, self.crow_in, self.crow_out,
-                et["edge_block"], et["edge_len0"], self.node_head, self.cnext, self.cdf)
+                et["edge_len0"], self.cnb, self.cdf)
 
     #: the values of ``solver.contact_integration``
     INTEGRATIONS = ("lumped", "consistent")

@@ -462,8 +462,38 @@ def _neighbour(j, tb, bit, ci, cside, edge_block, head, nxt):
 
 
 @njit(cache=True, error_model="numpy")
-def consistent_forces(n, n_def, ci, cp, cside, cfo, edge_nodes, edge_block, edge_len0,
-                      node_bwd, node_fwd, head, nxt, cdf):
+def neighbour_table(n, ci, cside, edge_nodes, edge_block, node_bwd, node_fwd, head, nxt,
+                    cnb):
+    """For each contact point, the point on the far end of each of its sides: ``cnb[c, 0]``
+    the point of the node that ends its forward edge (against the same block, carrying that
+    edge), ``cnb[c, 1]`` that of the node that starts its backward edge; -1 where the side is
+    not the point's or has no point. Between broad-phase rebuilds no point changes its
+    node, sides or target block, so the table holds until the contacts change
+    (:meth:`dfem.contact.state.Contacts.kernel_args` makes it). ``head`` (nodes) is -1 on
+    entry and again on exit; ``nxt`` is scratch."""
+    for c in range(n):
+        head[ci[c, CI_NODE]] = -1
+    for c in range(n):
+        i = ci[c, CI_NODE]
+        nxt[c] = head[i]
+        head[i] = c
+    for c in range(n):
+        i = ci[c, CI_NODE]
+        tb = edge_block[ci[c, CI_EDGE]]
+        cnb[c, 0] = -1
+        cnb[c, 1] = -1
+        if (cside[c] & 2) != 0 and node_fwd[i] >= 0:
+            cnb[c, 0] = _neighbour(edge_nodes[node_fwd[i], 1], tb, 1, ci, cside, edge_block,
+                                   head, nxt)
+        if (cside[c] & 1) != 0 and node_bwd[i] >= 0:
+            cnb[c, 1] = _neighbour(edge_nodes[node_bwd[i], 0], tb, 2, ci, cside, edge_block,
+                                   head, nxt)
+    for c in range(n):
+        head[ci[c, CI_NODE]] = -1
+
+
+@njit(cache=True, error_model="numpy")
+def consistent_forces(n, n_def, ci, cp, cside, cfo, edge_len0, node_bwd, node_fwd, cnb, cdf):
     """Consistent integration of the contact tractions along the block boundaries.
 
     ``cfo`` holds each point's lumped force, its traction t times its tributary length
@@ -471,28 +501,21 @@ def consistent_forces(n, n_def, ci, cp, cside, cfo, edge_nodes, edge_block, edge
     against the same block, with t interpolated linearly between them, the consistent
     nodal force of a is ``h w (4 t_a + 2 t_b) / 3 / 2`` = the lumped ``h w t_a`` plus
     ``h w (t_b - t_a) / 3``: this adds that term for each side of each point whose
-    neighbour exists (otherwise that side stays lumped). Exact for a gap linear along the
-    segment, so a relative rotation of two blocks meets ``kn L^3 / 12`` at any sampling,
-    where the lumped points give ``kn L^3 / 12 (1 + 2 / n^2)`` for n segments. The force
-    on each segment's two points sums to the lumped one, and the row sums of the implied
-    stiffness are the lumped ones (the step bound holds). Only the points of deformable
-    nodes (``< n_def``); ``head`` (nodes) must be -1 on entry and is again on exit, ``nxt``
-    and ``cdf`` are scratch."""
-    for c in range(n):
-        head[ci[c, CI_NODE]] = -1
-    for c in range(n):
-        i = ci[c, CI_NODE]
-        nxt[c] = head[i]
-        head[i] = c
+    neighbour exists (``cnb``, :func:`neighbour_table`; otherwise that side stays lumped).
+    Exact for a gap linear along the segment, so a relative rotation of two blocks meets
+    ``kn L^3 / 12`` at any sampling, where the lumped points give ``kn L^3 / 12 (1 + 2 /
+    n^2)`` for n segments. The force on each segment's two points sums to the lumped one,
+    and the row sums of the implied stiffness are the lumped ones (the step bound holds).
+    Only the points of deformable nodes (``< n_def``); ``cdf`` is scratch."""
     third = 1.0 / 3.0
     for c in range(n):
         cdf[c, 0] = 0.0
         cdf[c, 1] = 0.0
         i = ci[c, CI_NODE]
         lw = cp[c, CP_LW]
-        sides = cside[c]
         if i >= n_def or lw <= 0.0:
             continue
+        sides = cside[c]
         hb = 0.5 * edge_len0[node_bwd[i]] if (sides & 1) != 0 else 0.0
         hf = 0.5 * edge_len0[node_fwd[i]] if (sides & 2) != 0 else 0.0
         if hb + hf <= 0.0:
@@ -500,23 +523,19 @@ def consistent_forces(n, n_def, ci, cp, cside, cfo, edge_nodes, edge_block, edge
         w = lw / (hb + hf)
         tx = cfo[c, 0] / lw
         ty = cfo[c, 1] / lw
-        tb = edge_block[ci[c, CI_EDGE]]
-        if hf > 0.0:  # the segment starting at i: its end node's point carries side 1
-            k = _neighbour(edge_nodes[node_fwd[i], 1], tb, 1, ci, cside, edge_block, head, nxt)
-            if k >= 0 and cp[k, CP_LW] > 0.0:
-                f = third * hf * w
-                cdf[c, 0] += f * (cfo[k, 0] / cp[k, CP_LW] - tx)
-                cdf[c, 1] += f * (cfo[k, 1] / cp[k, CP_LW] - ty)
-        if hb > 0.0:  # the segment ending at i: its start node's point carries side 2
-            k = _neighbour(edge_nodes[node_bwd[i], 0], tb, 2, ci, cside, edge_block, head, nxt)
-            if k >= 0 and cp[k, CP_LW] > 0.0:
-                f = third * hb * w
-                cdf[c, 0] += f * (cfo[k, 0] / cp[k, CP_LW] - tx)
-                cdf[c, 1] += f * (cfo[k, 1] / cp[k, CP_LW] - ty)
+        k = cnb[c, 0]
+        if k >= 0 and cp[k, CP_LW] > 0.0:
+            f = third * hf * w
+            cdf[c, 0] += f * (cfo[k, 0] / cp[k, CP_LW] - tx)
+            cdf[c, 1] += f * (cfo[k, 1] / cp[k, CP_LW] - ty)
+        k = cnb[c, 1]
+        if k >= 0 and cp[k, CP_LW] > 0.0:
+            f = third * hb * w
+            cdf[c, 0] += f * (cfo[k, 0] / cp[k, CP_LW] - tx)
+            cdf[c, 1] += f * (cfo[k, 1] / cp[k, CP_LW] - ty)
     for c in range(n):
         cfo[c, 0] += cdf[c, 0]
         cfo[c, 1] += cdf[c, 1]
-        head[ci[c, CI_NODE]] = -1
 
 
 @njit(cache=True, error_model="numpy")
@@ -569,10 +588,10 @@ def contact_step(node_x, node_v, node_fc, contacts):
     """THE per-step contact call (slot of :func:`dfem.kernels.interactions.interaction_forces`).
 
     ``contacts = (ci, cp, cs, cm, cside, cfo, edge_nodes, edge_next, edge_prev, node_bwd,
-    node_fwd, x_ref, bnodes, params, ctr, rin, rout, edge_block, edge_len0, head, nxt,
-    cdf)`` (``rin``, ``rout``: scratch rows (12, CONTACT_BLOCK) and (6, CONTACT_BLOCK) of
-    :func:`contact_rows`; ``head`` (nodes,) -1, ``nxt`` (cap,), ``cdf`` (cap, 2): scratch of
-    :func:`consistent_forces`). Updates all
+    node_fwd, x_ref, bnodes, params, ctr, rin, rout, edge_len0, cnb, cdf)`` (``rin``,
+    ``rout``: scratch rows (12, CONTACT_BLOCK) and (6, CONTACT_BLOCK) of
+    :func:`contact_rows`; ``cnb`` (cap, 2) the points' neighbours of
+    :func:`neighbour_table`, ``cdf`` (cap, 2) scratch of :func:`consistent_forces`). Updates all
     contacts, adds their forces into ``node_fc``, books
     failures and dissipated energy, and raises ``ctr[C_FLAG]`` when a boundary node has
     moved more than half the skin since the last broad-phase rebuild (the caller then ends
@@ -581,7 +600,7 @@ def contact_step(node_x, node_v, node_fc, contacts):
     (the step loop books it after its last step).
     """
     (ci, cp, cs, cm, cside, cfo, edge_nodes, edge_next, edge_prev, node_bwd, node_fwd, x_ref,
-     bnodes, params, ctr, rin, rout, edge_block, edge_len0, head, nxt, cdf) = contacts
+     bnodes, params, ctr, rin, rout, edge_len0, cnb, cdf) = contacts
     n = ctr[C_COUNT]
     dt = params[P_DT]
     step = ctr[C_STEP]
@@ -599,8 +618,8 @@ def contact_step(node_x, node_v, node_fc, contacts):
         nt, nsh, w, nl = contact_forces_ser(n, node_x, node_v, node_fc, edges, ci, cp, cs, cm,
                                             cside, cfo, dt, step, time, rin, rout, not cons)
     if cons:
-        consistent_forces(n, int(params[P_CONS]) - 1, ci, cp, cside, cfo, edge_nodes,
-                          edge_block, edge_len0, node_bwd, node_fwd, head, nxt, cdf)
+        consistent_forces(n, int(params[P_CONS]) - 1, ci, cp, cside, cfo, edge_len0,
+                          node_bwd, node_fwd, cnb, cdf)
     if params[P_PAR] != 0.0 or cons:
         scatter_contact_forces(n, node_fc, edge_nodes, ci, cs, cfo)
     ctr[C_NTEN] += nt

@@ -1,0 +1,152 @@
+"""The direct shear peak against the zone size, with lumped and with consistent contact
+points: does either change less as the zones coarsen?
+
+Run: ``.venv/bin/python benchmarks/zone_convergence.py`` (about 25 minutes on two cores;
+not part of ``make bench``). Options: ``--zones 2.5e-3,2e-3,1.6e-3`` (the last is the
+finest, the one the others are compared with), ``--cases k0.5_sn0.3,k0_sn0.3,k0_sn2.4``,
+``--seeds 1,2,3,4``, ``--workers 2``, ``--json PATH``.
+
+Every run is ``dfem run examples/direct_shear.toml`` (its velocity, damping and mass
+scaling) with ``mesh.zone_size``, ``solver.contact_integration``, the case's normal stress,
+persistence and seed set, one thread, no VTU frames. For each integration, case and zone
+size the table gives the bias (mean over the seeds of the peak against the same seed's
+peak at the finest zones of the same integration) with its standard error, and the mean
+loop time (wall; the two workers share the machine). A second table gives the consistent
+peak against the lumped one at each zone size. ``--table JSON`` prints both from a report.
+Writes ``benchmarks/results/zone_convergence.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENE = ROOT / "examples" / "direct_shear.toml"
+OUT = ROOT / "benchmarks" / "results" / "zone_convergence.json"
+DFEM = Path(sys.executable).with_name("dfem")
+MODES = ("lumped", "consistent")
+BASE = ["solver.threads=1", "output.vtu_every=0"]
+
+
+def run(outdir: Path, sets: list[str]) -> dict:
+    cmd = [str(DFEM), "run", str(SCENE), "-o", str(outdir), "--quiet"]
+    for s in BASE + sets:
+        cmd += ["--set", s]
+    env = {**os.environ, "NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+    t0 = time.perf_counter()
+    subprocess.run(cmd, check=True, env=env)
+    res = json.loads((outdir / "result.json").read_text())
+    return {k: res[k] for k in ("peak_shear_stress", "shear_displacement_at_peak", "cycles",
+                                "zones", "contacts", "wall_time_s")} | {
+        "process_s": time.perf_counter() - t0}
+
+
+def main(argv=None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--zones", default="2.5e-3,2e-3,1.6e-3")
+    ap.add_argument("--cases", default="k0.5_sn0.3,k0_sn0.3,k0_sn2.4")
+    ap.add_argument("--seeds", default="1,2,3,4")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--json", default=str(OUT))
+    a = ap.parse_args(argv)
+    zones = [float(z) for z in a.zones.split(",")]
+    seeds = [int(s) for s in a.seeds.split(",")]
+    out = Path(tempfile.mkdtemp(prefix="dfem_zone_convergence_"))
+    jobs = []
+    for case in a.cases.split(","):
+        k, sn = case.split("_")
+        for mode in MODES:
+            for z in zones:
+                for seed in seeds:
+                    sets = [f"mesh.zone_size={z:g}", f'solver.contact_integration="{mode}"',
+                            f"test.normal_stress={float(sn[2:]) * 1e6:g}",
+                            f"joints.0.persistence={k[1:]}", f"tessellation.seed={seed}"]
+                    jobs.append(({"case": case, "mode": mode, "zone_size": z, "seed": seed},
+                                 sets))
+    # the finest and slowest first, so the two workers end together
+    jobs.sort(key=lambda j: j[0]["zone_size"])
+
+    def go(job):
+        key, sets = job
+        name = f"{key['case']}_{key['mode']}_{key['zone_size']:g}_s{key['seed']}"
+        c0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        r = run(out / name, sets)
+        c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        r["process_cpu_s"] = (c1.ru_utime - c0.ru_utime) + (c1.ru_stime - c0.ru_stime)
+        print(name, f"peak {r['peak_shear_stress'] / 1e6:.4f} MPa  loop {r['wall_time_s']:.1f} s",
+              flush=True)
+        return {**key, **r, "sets": sets}
+
+    t0 = time.strftime("%Y-%m-%d %H:%M")
+    with ThreadPoolExecutor(a.workers) as ex:
+        rows = list(ex.map(go, jobs))
+    report = {"command": "python benchmarks/zone_convergence.py " + " ".join(argv or sys.argv[1:]),
+              "date": t0, "date_end": time.strftime("%Y-%m-%d %H:%M"), "scene": str(
+                  SCENE.relative_to(ROOT)), "base_sets": BASE, "rows": rows}
+    Path(a.json).parent.mkdir(parents=True, exist_ok=True)
+    Path(a.json).write_text(json.dumps(report, indent=1) + "\n")
+    print(table(report) + "\n\n" + versus(report))
+    return report
+
+
+def table(report: dict) -> str:
+    rows = report["rows"]
+    finest = min(r["zone_size"] for r in rows)
+    ref = {(r["case"], r["mode"], r["seed"]): r["peak_shear_stress"] for r in rows
+           if r["zone_size"] == finest}
+    groups: dict[tuple, list] = {}
+    for r in rows:
+        groups.setdefault((r["case"], r["mode"], r["zone_size"]), []).append(r)
+    out = ["| case | integration | zone size [mm] | seeds | bias against the finest "
+           "(standard error) | per seed [%] | loop time [s] (mean) |",
+           "|---|---|---:|---:|---:|---|---:|"]
+    for (case, mode, z), rs in sorted(groups.items(), key=lambda g: (g[0][0], g[0][1],
+                                                                     -g[0][2])):
+        rs = sorted(rs, key=lambda r: r["seed"])
+        errs = [r["peak_shear_stress"] / ref[(case, mode, r["seed"])] - 1.0 for r in rs]
+        se = statistics.stdev(errs) / len(errs) ** 0.5 if len(errs) > 1 else float("nan")
+        k, sn = case.split("_")
+        out.append(f"| k = {k[1:]}, {sn[2:]} MPa | {mode} | {1e3 * z:g} | {len(rs)} | "
+                   f"{100 * statistics.mean(errs):+.2f} % ({100 * se:.2f}) | "
+                   + ", ".join(f"{100 * e:+.1f}" for e in errs)
+                   + f" | {statistics.mean(r['wall_time_s'] for r in rs):.1f} |")
+    return "\n".join(out)
+
+
+def versus(report: dict) -> str:
+    """Consistent against lumped points at each zone size: the mean over the seeds of the
+    consistent peak against the lumped one of the same case, zone size and seed."""
+    rows = report["rows"]
+    peak = {(r["case"], r["mode"], r["zone_size"], r["seed"]): r["peak_shear_stress"]
+            for r in rows}
+    out = ["| case | zone size [mm] | seeds | consistent against lumped (standard error) |",
+           "|---|---:|---:|---:|"]
+    keys = sorted({(r["case"], r["zone_size"]) for r in rows}, key=lambda k: (k[0], -k[1]))
+    for case, z in keys:
+        seeds = sorted(s for (c, m, zz, s) in peak if c == case and zz == z and m == "lumped"
+                       and (c, "consistent", zz, s) in peak)
+        errs = [peak[(case, "consistent", z, s)] / peak[(case, "lumped", z, s)] - 1.0
+                for s in seeds]
+        se = statistics.stdev(errs) / len(errs) ** 0.5 if len(errs) > 1 else float("nan")
+        k, sn = case.split("_")
+        out.append(f"| k = {k[1:]}, {sn[2:]} MPa | {1e3 * z:g} | {len(seeds)} | "
+                   f"{100 * statistics.mean(errs):+.2f} % ({100 * se:.2f}) |")
+    return "\n".join(out)
+
+
+if __name__ == "__main__":
+    if len(sys.argv) == 3 and sys.argv[1] == "--table":
+        rep = json.loads(Path(sys.argv[2]).read_text())
+        print(table(rep) + "\n\n" + versus(rep))
+    else:
+        main()
