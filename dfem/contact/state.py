@@ -65,7 +65,7 @@ class Contacts:
         self.params = np.zeros(kc.P_SIZE)
         self.params[kc.P_SKIN] = self.skin
         self.ctr = np.zeros(kc.C_SIZE, np.int64)
-        #: node -> first contact, scratch of the consistent integration (-1 between steps)
+        #: node -> first contact, scratch of kc.neighbour_table (-1 between its calls)
         self.node_head = np.full(model.node_count, -1, np.int64)
         self._alloc(int(capacity))
         self.x_ref = np.array(model.node_x0, dtype=np.float64)
