@@ -100,7 +100,7 @@ def run(outdir: Path, sets: list[str]) -> dict:
     for d in READ_AT:  # the history row nearest to d (rows every 100 cycles: ~1 um apart)
         taus.append(min(hist, key=lambda h, d=d: abs(h[0] - d))[1])
     return {"zones": res["zones"], "contacts": res["contacts"], "cycles": res["cycles"],
-            "shear_stress": taus}
+            "energy_balance_error": res["energy_balance_error"], "shear_stress": taus}
 
 
 def main(argv=None) -> dict:

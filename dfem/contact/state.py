@@ -238,6 +238,7 @@ class Contacts:
     def _fit_scratch(self, cap: int) -> None:
         self.cnext = np.zeros(cap, np.int64)
         self.cnb = np.full((cap, 2), -1, np.int64)
+        self.cnw = np.zeros((cap, 2))
         self.cdf = np.zeros((cap, 2))
 
     @property
@@ -259,13 +260,14 @@ class Contacts:
         et = self.et
         if len(self.cnb) != self.capacity:  # buffers replaced (a checkpoint's restore)
             self._fit_scratch(self.capacity)
-        kc.neighbour_table(self.count, self.ci, self.cside, et["edge_nodes"], et["edge_block"],
+        kc.neighbour_table(self.count, int(self.model.deformable_node_count), self.ci, self.cp,
+                           self.cside, et["edge_nodes"], et["edge_block"], et["edge_len0"],
                            et["node_bwd"], et["node_fwd"], self.node_head, self.cnext,
-                           self.cnb)
+                           self.cnb, self.cnw)
         return (self.ci, self.cp, self.cs, self.cm, self.cside, self.cfo, et["edge_nodes"],
                 et["edge_next"], et["edge_prev"], et["node_bwd"], et["node_fwd"], self.x_ref,
                 et["bnodes"], self.params, self.ctr, self.crow_in, self.crow_out,
-                et["edge_len0"], self.cnb, self.cdf)
+                self.cnb, self.cnw, self.cdf)
 
     #: the values of ``solver.contact_integration``
     INTEGRATIONS = ("lumped", "consistent")
@@ -280,12 +282,7 @@ class Contacts:
         if mode not in self.INTEGRATIONS:
             raise DfemInputError("solver.contact_integration", mode,
                                  f"one of {list(self.INTEGRATIONS)}")
-        n_def = int(self.model.deformable_node_count)
-        self.params[kc.P_CONS] = float(n_def + 1) if mode == "consistent" else 0.0
-
-    @property
-    def integration(self) -> str:
-        return "consistent" if self.params[kc.P_CONS] > 0.0 else "lumped"
+        self.params[kc.P_CONS] = 1.0 if mode == "consistent" else 0.0
 
     def set_run(self, dt: float, *, parallel: bool = False, time: float | None = None,
                 step: int | None = None) -> None:

@@ -46,6 +46,8 @@ LEGEND_FONT = 12  #: crack map legend font size [pt]
 #: the legend's left edge from the picture's right edge [px]: room for the longest label
 #: ("joint / unbonded", about 200 px at LEGEND_FONT) and a margin
 LEGEND_RIGHT_PX = 260
+LEGEND_TOP_PX = 60  #: the first legend line's baseline below the picture's top edge [px]
+LEGEND_LINE_PX = 26  #: legend line spacing [px]: LEGEND_FONT plus a gap
 
 
 # ---------------------------------------------------------------------------- datasets
@@ -142,8 +144,9 @@ def render_crack_map(blocks, contacts=None, path=None, *, title: str = "",
     shown = [k for k in ("intact", "other", "shear", "tension") if layers[k] is not None]
     for i, name in enumerate(shown):
         color, _, label = CRACK_STYLE[name]
-        p.add_text(f"\u2014 {label}", position=(w - LEGEND_RIGHT_PX, h - 60 - 26 * i),
-                   font_size=LEGEND_FONT, color=color)
+        y = h - LEGEND_TOP_PX - LEGEND_LINE_PX * i
+        p.add_text(f"\u2014 {label}", position=(w - LEGEND_RIGHT_PX, y), font_size=LEGEND_FONT,
+                   color=color)
     if title:
         p.add_text(title, font_size=10, color="black", position="upper_left")
     _frame_camera(p, b)

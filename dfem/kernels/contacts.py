@@ -41,10 +41,9 @@ CM_BONDED, CM_MODE, CM_FAIL = 0, 1, 2
 # params (float64) entries
 P_DT, P_TIME, P_SKIN, P_WFRIC, P_EREL, P_PAR, P_REMOVE = 0, 1, 2, 3, 4, 5, 6
 #: 0: each contact point's force is its own traction times its tributary length (springs
-#: lumped at the nodes, the trapezoid rule along an interface); n_def + 1 > 0: the
-#: consistent integration of the traction interpolated linearly between neighbouring
-#: points (:func:`consistent_forces`), for the contacts of the first n_def (deformable)
-#: nodes
+#: lumped at the nodes, the trapezoid rule along an interface); 1: the consistent
+#: integration of the traction interpolated linearly between neighbouring points
+#: (:func:`consistent_forces`)
 P_CONS = 7
 P_SIZE = 8
 # ctr (int64) entries
@@ -451,66 +450,31 @@ def contact_forces_ser(n, node_x, node_v, node_fc, edges, ci, cp, cs, cm, cside,
 
 
 @njit(cache=True, error_model="numpy")
-def _neighbour(j, tb, bit, ci, cside, edge_block, head, nxt):
-    """The contact of node ``j`` against block ``tb`` that carries node side ``bit``, or -1."""
-    k = head[j]
-    while k >= 0:
-        if edge_block[ci[k, CI_EDGE]] == tb and (cside[k] & bit) != 0:
-            return k
-        k = nxt[k]
-    return -1
+def neighbour_table(n, n_def, ci, cp, cside, edge_nodes, edge_block, edge_len0, node_bwd,
+                    node_fwd, head, nxt, cnb, cnw):
+    """The consistent integration's table of the current points (:func:`consistent_forces`).
 
-
-@njit(cache=True, error_model="numpy")
-def neighbour_table(n, ci, cside, edge_nodes, edge_block, node_bwd, node_fwd, head, nxt,
-                    cnb):
-    """For each contact point, the point on the far end of each of its sides: ``cnb[c, 0]``
-    the point of the node that ends its forward edge (against the same block, carrying that
-    edge), ``cnb[c, 1]`` that of the node that starts its backward edge; -1 where the side is
-    not the point's or has no point. Between broad-phase rebuilds no point changes its
-    node, sides or target block, so the table holds until the contacts change
-    (:meth:`dfem.contact.state.Contacts.kernel_args` makes it). ``head`` (nodes) is -1 on
-    entry and again on exit; ``nxt`` is scratch."""
+    For each point c and each of its sides, the point at the far end of that side:
+    ``cnb[c, 0]`` the point of the node that ends c's forward edge (against the same block,
+    carrying that edge), ``cnb[c, 1]`` that of the node that starts its backward edge, and
+    ``cnw[c, :]`` their weights h w / 3 (h the side's half-length, w = Lw / the point's
+    half-lengths); -1 and 0 where the side is not the point's, has no point or a point
+    without length, and for the points of rigid (slaved) nodes (``>= n_def``). Between
+    broad-phase rebuilds no point changes its node, sides, target block or Lw, so the table
+    holds until the contacts change (:meth:`dfem.contact.state.Contacts.kernel_args` makes
+    it). ``head`` (nodes) is -1 on entry and again on exit; ``nxt`` is scratch."""
     for c in range(n):
         head[ci[c, CI_NODE]] = -1
     for c in range(n):
         i = ci[c, CI_NODE]
         nxt[c] = head[i]
         head[i] = c
-    for c in range(n):
-        i = ci[c, CI_NODE]
-        tb = edge_block[ci[c, CI_EDGE]]
-        cnb[c, 0] = -1
-        cnb[c, 1] = -1
-        if (cside[c] & 2) != 0 and node_fwd[i] >= 0:
-            cnb[c, 0] = _neighbour(edge_nodes[node_fwd[i], 1], tb, 1, ci, cside, edge_block,
-                                   head, nxt)
-        if (cside[c] & 1) != 0 and node_bwd[i] >= 0:
-            cnb[c, 1] = _neighbour(edge_nodes[node_bwd[i], 0], tb, 2, ci, cside, edge_block,
-                                   head, nxt)
-    for c in range(n):
-        head[ci[c, CI_NODE]] = -1
-
-
-@njit(cache=True, error_model="numpy")
-def consistent_forces(n, n_def, ci, cp, cside, cfo, edge_len0, node_bwd, node_fwd, cnb, cdf):
-    """Consistent integration of the contact tractions along the block boundaries.
-
-    ``cfo`` holds each point's lumped force, its traction t times its tributary length
-    (the trapezoid rule). Over a boundary segment of half-length h between points a and b
-    against the same block, with t interpolated linearly between them, the consistent
-    nodal force of a is ``h w (4 t_a + 2 t_b) / 3 / 2`` = the lumped ``h w t_a`` plus
-    ``h w (t_b - t_a) / 3``: this adds that term for each side of each point whose
-    neighbour exists (``cnb``, :func:`neighbour_table`; otherwise that side stays lumped).
-    Exact for a gap linear along the segment, so a relative rotation of two blocks meets
-    ``kn L^3 / 12`` at any sampling, where the lumped points give ``kn L^3 / 12 (1 + 2 /
-    n^2)`` for n segments. The force on each segment's two points sums to the lumped one,
-    and the row sums of the implied stiffness are the lumped ones (the step bound holds).
-    Only the points of deformable nodes (``< n_def``); ``cdf`` is scratch."""
     third = 1.0 / 3.0
     for c in range(n):
-        cdf[c, 0] = 0.0
-        cdf[c, 1] = 0.0
+        cnb[c, 0] = -1
+        cnb[c, 1] = -1
+        cnw[c, 0] = 0.0
+        cnw[c, 1] = 0.0
         i = ci[c, CI_NODE]
         lw = cp[c, CP_LW]
         if i >= n_def or lw <= 0.0:
@@ -521,18 +485,51 @@ def consistent_forces(n, n_def, ci, cp, cside, cfo, edge_len0, node_bwd, node_fw
         if hb + hf <= 0.0:
             continue
         w = lw / (hb + hf)
+        tb = edge_block[ci[c, CI_EDGE]]
+        for side, bit, h, j, other in ((0, 2, hf, edge_nodes[node_fwd[i], 1], 1),
+                                       (1, 1, hb, edge_nodes[node_bwd[i], 0], 2)):
+            if (sides & bit) == 0:
+                continue
+            k = head[j]
+            while k >= 0 and not (edge_block[ci[k, CI_EDGE]] == tb
+                                  and (cside[k] & other) != 0):
+                k = nxt[k]
+            if k >= 0 and cp[k, CP_LW] > 0.0:
+                cnb[c, side] = k
+                cnw[c, side] = third * h * w
+    for c in range(n):
+        head[ci[c, CI_NODE]] = -1
+
+
+@njit(cache=True, error_model="numpy")
+def consistent_forces(n, cp, cfo, cnb, cnw, cdf):
+    """Consistent integration of the contact tractions along the block boundaries.
+
+    ``cfo`` holds each point's lumped force, its traction t times its tributary length
+    (the trapezoid rule). Over a boundary segment of half-length h between points a and b
+    against the same block, with t interpolated linearly between them, the consistent
+    nodal force of a is ``h w (4 t_a + 2 t_b) / 3 / 2`` = the lumped ``h w t_a`` plus
+    ``h w (t_b - t_a) / 3``: this adds that term for each side of each point whose
+    neighbour exists (``cnb`` and its weight h w / 3 ``cnw``, :func:`neighbour_table`;
+    otherwise that side stays lumped). Exact for a gap linear along the segment, so a
+    relative rotation of two blocks meets ``kn L^3 / 12`` at any sampling, where the lumped
+    points give ``kn L^3 / 12 (1 + 2 / n^2)`` for n segments. The force on each segment's
+    two points sums to the lumped one, and the row sums of the implied stiffness are the
+    lumped ones (the step bound holds). ``cdf`` is scratch."""
+    for c in range(n):
+        cdf[c, 0] = 0.0
+        cdf[c, 1] = 0.0
+        if cnb[c, 0] < 0 and cnb[c, 1] < 0:
+            continue
+        lw = cp[c, CP_LW]
         tx = cfo[c, 0] / lw
         ty = cfo[c, 1] / lw
-        k = cnb[c, 0]
-        if k >= 0 and cp[k, CP_LW] > 0.0:
-            f = third * hf * w
-            cdf[c, 0] += f * (cfo[k, 0] / cp[k, CP_LW] - tx)
-            cdf[c, 1] += f * (cfo[k, 1] / cp[k, CP_LW] - ty)
-        k = cnb[c, 1]
-        if k >= 0 and cp[k, CP_LW] > 0.0:
-            f = third * hb * w
-            cdf[c, 0] += f * (cfo[k, 0] / cp[k, CP_LW] - tx)
-            cdf[c, 1] += f * (cfo[k, 1] / cp[k, CP_LW] - ty)
+        for side in range(2):
+            k = cnb[c, side]
+            if k >= 0:
+                f = cnw[c, side]
+                cdf[c, 0] += f * (cfo[k, 0] / cp[k, CP_LW] - tx)
+                cdf[c, 1] += f * (cfo[k, 1] / cp[k, CP_LW] - ty)
     for c in range(n):
         cfo[c, 0] += cdf[c, 0]
         cfo[c, 1] += cdf[c, 1]
@@ -588,9 +585,9 @@ def contact_step(node_x, node_v, node_fc, contacts):
     """THE per-step contact call (slot of :func:`dfem.kernels.interactions.interaction_forces`).
 
     ``contacts = (ci, cp, cs, cm, cside, cfo, edge_nodes, edge_next, edge_prev, node_bwd,
-    node_fwd, x_ref, bnodes, params, ctr, rin, rout, edge_len0, cnb, cdf)`` (``rin``,
-    ``rout``: scratch rows (12, CONTACT_BLOCK) and (6, CONTACT_BLOCK) of
-    :func:`contact_rows`; ``cnb`` (cap, 2) the points' neighbours of
+    node_fwd, x_ref, bnodes, params, ctr, rin, rout, cnb, cnw, cdf)`` (``rin``, ``rout``:
+    scratch rows (12, CONTACT_BLOCK) and (6, CONTACT_BLOCK) of :func:`contact_rows`;
+    ``cnb``, ``cnw`` (cap, 2) the points' neighbours and weights of
     :func:`neighbour_table`, ``cdf`` (cap, 2) scratch of :func:`consistent_forces`). Updates all
     contacts, adds their forces into ``node_fc``, books
     failures and dissipated energy, and raises ``ctr[C_FLAG]`` when a boundary node has
@@ -600,7 +597,7 @@ def contact_step(node_x, node_v, node_fc, contacts):
     (the step loop books it after its last step).
     """
     (ci, cp, cs, cm, cside, cfo, edge_nodes, edge_next, edge_prev, node_bwd, node_fwd, x_ref,
-     bnodes, params, ctr, rin, rout, edge_len0, cnb, cdf) = contacts
+     bnodes, params, ctr, rin, rout, cnb, cnw, cdf) = contacts
     n = ctr[C_COUNT]
     dt = params[P_DT]
     step = ctr[C_STEP]
@@ -618,8 +615,7 @@ def contact_step(node_x, node_v, node_fc, contacts):
         nt, nsh, w, nl = contact_forces_ser(n, node_x, node_v, node_fc, edges, ci, cp, cs, cm,
                                             cside, cfo, dt, step, time, rin, rout, not cons)
     if cons:
-        consistent_forces(n, int(params[P_CONS]) - 1, ci, cp, cside, cfo, edge_len0,
-                          node_bwd, node_fwd, cnb, cdf)
+        consistent_forces(n, cp, cfo, cnb, cnw, cdf)
     if params[P_PAR] != 0.0 or cons:
         scatter_contact_forces(n, node_fc, edge_nodes, ci, cs, cfo)
     ctr[C_NTEN] += nt
