@@ -13,7 +13,8 @@ shared, the peak is deterministic and checked equal), ``--out DIR`` (run folders
 temporary one), ``--set KEY=VALUE`` (repeatable: added to every case, the full model's
 too), ``--full-from JSON[,JSON]`` (read the full model's rows from earlier reports
 instead of running them: the full model repeats to the digit, and the first case's full
-model is still run and must give the report's peak exactly, or the script stops).
+model is still run and must give the report's peak exactly, or the script stops; the
+report's row, times included, is then the one used).
 
 Every case is one ``dfem run examples/direct_shear.toml -o DIR --set ... --quiet`` in its own
 process, one at a time, on one thread (``solver.threads=1``), with ``solver.mass_scaling=true``
@@ -172,6 +173,12 @@ def main(argv=None) -> dict:
                                        f" differs from --full-from's "
                                        f"{known[tag]['peak_shear_stress']!r}")
                 checked = True
+                # the rerun only checks: the timings stay the report's, measured with the
+                # rest of its rows (this run shares the cores with whatever runs beside it)
+                full[tag] = known[tag]
+                rows.append(known[tag])
+                print(f"{tag:22s} full: repeats --full-from's peak to the digit", flush=True)
+                continue
             # the same process with (almost) no shearing: import, setup, consolidation and
             # pictures, so process_cpu_s - overhead_cpu_s is the CPU time of the shear loop
             stub = run_case(out / (name + "_stub"), sets + [f"test.max_shear_displacement={STUB}"])

@@ -19,7 +19,10 @@ same variant:
   rigid, only the flaws' springs deform) and with the flaws' springs 10x stiffer
   (``k x 10``);
 - full, band 16x (also graded) and 4 mm zones with ``solver.contact_integration =
-  "consistent"`` (``consistent``).
+  "consistent"`` (``consistent``);
+- full and band 16x (also graded) with ``solver.contact_integration = "coarse"``
+  (consistent only on the segments the coarser zones made longer), against the example's
+  full model: ``full coarse`` must give it to the digit.
 
 Every case is one ``dfem run examples/direct_shear.toml`` with ``solver.threads=1`` and
 no VTU frames; the shear stress is read from its ``history.csv``. Writes
@@ -67,6 +70,7 @@ def _band(factor: float, grading: float | None = None) -> list[str]:
 E10 = ["materials.rock.young_modulus=4.5e10"]
 K10 = ["materials.flaw.normal_stiffness=4e11", "materials.flaw.shear_stiffness=2e11"]
 CONS = ['solver.contact_integration="consistent"']
+COARSE = ['solver.contact_integration="coarse"']
 #: (variant, model, sets): each model is compared with the "full" model of its variant
 MODELS = [
     ("example", "full", []),
@@ -75,6 +79,10 @@ MODELS = [
     ("example", "band 16x", _band(16.0)),
     ("example", "band 16x g0.1", _band(16.0, 0.1)),
     ("example", "full 4 mm", ["mesh.zone_size=0.004"]),
+    # consistent only on the coarsened segments: the full model must repeat "full" exactly
+    ("example", "full coarse", COARSE),
+    ("example", "band 16x coarse", COARSE + _band(16.0)),
+    ("example", "band 16x g0.1 coarse", COARSE + _band(16.0, 0.1)),
     ("E x 10", "full", E10),
     ("E x 10", "band 16x", E10 + _band(16.0)),
     ("k x 10", "full", K10),

@@ -203,8 +203,11 @@ class SolverSpec(_Strict):
     #: how a contact point's force integrates the traction along the block boundary:
     #: "lumped" (its own traction times its tributary length, the trapezoid rule) or
     #: "consistent" (linear between neighbouring points: exact for a linear gap, so a
-    #: flaw's rotation stiffness does not depend on how finely the zones sample it)
-    contact_integration: Literal["lumped", "consistent"] = "lumped"
+    #: flaw's rotation stiffness does not depend on how finely the zones sample it), or
+    #: "coarse" (consistent only on the boundary segments longer than 1.25 x
+    #: mesh.zone_size, where mesh.outer_zone_size or mesh.grading coarsened the zones;
+    #: lumped elsewhere, so a mesh without coarser zones runs exactly as "lumped")
+    contact_integration: Literal["lumped", "consistent", "coarse"] = "lumped"
     threads: Annotated[int, Field(ge=0, le=256)] = 0
 
 

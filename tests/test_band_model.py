@@ -398,3 +398,32 @@ def test_short_rigid_band_direct_shear_runs(tmp_path):
     # 1e-6 of the work put in: the same bookkeeping as the deformable model (measured
     # 1e-8 to 1e-9)
     assert abs(res["energy_balance_error"]) < 1e-6
+
+
+def test_coarse_integration_only_on_the_coarsened_segments():
+    """``solver.contact_integration = "coarse"``: the consistent rule on the boundary
+    segments longer than COARSE_SEGMENT x mesh.zone_size, which only the band model's
+    coarser zones make; the full model keeps no consistent side and the kernel's lumped
+    path (P_CONS 0), so it runs as "lumped"."""
+    from dfem.contact.state import kc  # the kernels as the contacts import them
+    from dfem.labtests.base import COARSE_SEGMENT
+    from dfem.run import build_test
+
+    coarse = 'solver.contact_integration="coarse"'
+    band = [f"tessellation.band_width={0.5 * H}", "mesh.outer_zone_size=0.024"]
+    for sets, expect_consistent in (([], False), (band, True)):
+        lab = build_test(scene(*SHORT, coarse, *sets))
+        c = lab.contacts
+        assert c.consistent_min_length == pytest.approx(COARSE_SEGMENT * 0.006)
+        c.kernel_args()  # makes the neighbour table and sets P_CONS
+        n = c.count
+        seg = c.et["edge_len0"]
+        nd = c.model.deformable_node_count
+        m = c.et["edge_nodes"][:, 0] < nd
+        # the mesher's uniform segments stay below the cut; the band's outer ones do not
+        assert (seg[m].max() > c.consistent_min_length) == expect_consistent
+        assert bool((c.cnb[:n] >= 0).any()) == expect_consistent
+        assert c.params[kc.P_CONS] == (1.0 if expect_consistent else 0.0)
+        # every consistent side lies on a segment at least the cut long (cnw = h w / 3,
+        # w = Lw / (the point's half-lengths): nonzero exactly where cnb is set)
+        assert np.all((c.cnb[:n] >= 0) == (c.cnw[:n] > 0))

@@ -9,11 +9,12 @@ the continuous value at every n (docs/theory.md 10.2)."""
 
 import numpy as np
 import pytest
-from contact_fixtures import ROCK, stacked
+from contact_fixtures import ROCK, stacked, structured
 
 from dfem.contact import ContactLaw, Contacts
 from dfem.errors import DfemInputError
-from dfem.kernels.contacts import contact_step
+from dfem.kernels.contacts import P_CONS, contact_step
+from dfem.mesh import split_blocks
 from dfem.model import ModelBuilder
 
 KN, KS = 2.0e12, 1.0e12  # Pa/m
@@ -23,15 +24,26 @@ W = 0.1  # flaw length L = block width [m]
 THETA = 1e-7  # rad: small, so the rotated edges' directions change the moment by ~1e-7
 
 
-def _moment(nx: int, mode: str) -> tuple[float, float]:
+def graded(nx: int, power: float = 1.6):
+    """Two stacked blocks like ``stacked(W, 0.1, nx, 2)`` with the columns at
+    W (i / nx)^power: the flaw's segments grow from left to right."""
+    x, t = structured(W, 0.1, nx, 4)
+    x[:, 0] = W * (x[:, 0] / W) ** power
+    blk = (x[t].mean(axis=1)[:, 1] > 0.05).astype(int)
+    region = np.array([[0, 0], [W, 0], [W, 0.1], [0, 0.1]], float)
+    return split_blocks(x, t, blk, {}, region=region)
+
+
+def _moment(nx: int, mode: str, *, min_length: float = 0.0, mesh=None,
+            cons_flag: list | None = None) -> tuple[float, float]:
     """Moment [N m/m] and net vertical force [N/m] of the contact forces on the upper
     block rotated by THETA about the flaw's midpoint."""
-    mesh = stacked(W, 0.1, nx, 2)
+    mesh = stacked(W, 0.1, nx, 2) if mesh is None else mesh
     b = ModelBuilder()
     r = b.add_blocks(mesh, ROCK)
     model = b.finalize()
     c = Contacts.build(model, [(mesh, r.start)], {"flaw": ContactLaw(name="flaw", **STRONG)})
-    c.set_integration(mode)
+    c.set_integration(mode, min_length)
     x0 = np.asarray(model.node_x0)
     upper = model.node_block() == 1
     xc, yc = W / 2, 0.05  # the flaw's midpoint
@@ -41,6 +53,8 @@ def _moment(nx: int, mode: str) -> tuple[float, float]:
     fc = np.zeros((model.node_count, 2))
     c.set_run(1.0)
     contact_step(x0 + u, np.array(u), fc, c.kernel_args())
+    if cons_flag is not None:
+        cons_flag.append(c.params[P_CONS])
     f, dx = fc[upper], (x0 + u)[upper] - (xc, yc)
     return float(np.sum(dx[:, 0] * f[:, 1] - dx[:, 1] * f[:, 0])), float(f[:, 1].sum())
 
@@ -93,3 +107,45 @@ def test_unknown_integration_is_an_input_error():
                        {"flaw": ContactLaw(name="flaw", **STRONG)})
     with pytest.raises(DfemInputError, match="solver.contact_integration"):
         c.set_integration("gauss")
+    with pytest.raises(DfemInputError, match="consistent_min_length"):
+        c.set_integration("consistent", -1.0)
+
+
+def test_consistent_only_on_segments_at_least_min_length():
+    """``set_integration("consistent", min_length)`` (``solver.contact_integration =
+    "coarse"``) integrates each boundary segment by its own rule: the consistent one on
+    the segments at least ``min_length`` long, the trapezoid rule on the others. The
+    rotation moment is then the sum of the segments' moments under their rules, which for
+    the gap theta (x - xc) is kn theta int (x - xc)^2 on a consistent segment [a, b] and
+    kn theta (b - a) ((a - xc)^2 + (b - xc)^2) / 2 on a lumped one."""
+    nx = 6
+    xs = W * (np.arange(nx + 1) / nx) ** 1.6  # the graded mesh's columns
+    lengths = np.diff(xs)
+    cut = 0.5 * (lengths[2] + lengths[3])  # three lumped segments, three consistent
+    xc = W / 2
+
+    def expected(min_length):
+        m = 0.0
+        for a, b in zip(xs[:-1], xs[1:], strict=True):
+            if b - a >= min_length:
+                m += ((b - xc) ** 3 - (a - xc) ** 3) / 3
+            else:
+                m += (b - a) * ((a - xc) ** 2 + (b - xc) ** 2) / 2
+        return KN * THETA * m
+
+    flags = []
+    for min_length in (0.0, cut, 2 * W):
+        m, fy = _moment(nx, "consistent", min_length=min_length, mesh=graded(nx),
+                        cons_flag=flags)
+        # 1e-5 as above: second-order terms of the rotation and round-off, against the
+        # 1.1 % between the mixed and the all-consistent moments and 6.9 % between the
+        # all-lumped and the mixed ones here
+        assert -m == pytest.approx(expected(min_length), rel=1e-5)
+    # the three rules give three different moments (the test can tell them apart)
+    assert expected(0.0) < expected(cut) < expected(2 * W)
+    assert (expected(cut) - expected(0.0)) / expected(0.0) > 1e-3
+    assert (expected(2 * W) - expected(cut)) / expected(cut) > 1e-3
+    # no segment long enough: the kernel runs its lumped path (P_CONS 0), so a mesh with
+    # no coarser zones repeats "lumped" to the digit
+    assert flags == [1.0, 1.0, 0.0]
+

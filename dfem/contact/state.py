@@ -67,6 +67,10 @@ class Contacts:
         self.ctr = np.zeros(kc.C_SIZE, np.int64)
         #: node -> first contact, scratch of kc.neighbour_table (-1 between its calls)
         self.node_head = np.full(model.node_count, -1, np.int64)
+        #: consistent integration only on boundary segments at least this long [m]
+        #: (set_integration; 0 = on all of them)
+        self.consistent_min_length = 0.0
+        self._consistent = False
         self._alloc(int(capacity))
         self.x_ref = np.array(model.node_x0, dtype=np.float64)
         self._cracks: list[tuple] = []
@@ -263,7 +267,12 @@ class Contacts:
         kc.neighbour_table(self.count, int(self.model.deformable_node_count), self.ci, self.cp,
                            self.cside, et["edge_nodes"], et["edge_block"], et["edge_len0"],
                            et["node_bwd"], et["node_fwd"], self.node_head, self.cnext,
-                           self.cnb, self.cnw)
+                           self.cnb, self.cnw, self.consistent_min_length)
+        # the consistent pass only where the table has a neighbour: a model whose segments
+        # are all shorter than consistent_min_length runs the lumped kernel path exactly
+        self.params[kc.P_CONS] = (
+            1.0 if self._consistent and bool((self.cnb[: self.count] >= 0).any()) else 0.0
+        )
         return (self.ci, self.cp, self.cs, self.cm, self.cside, self.cfo, et["edge_nodes"],
                 et["edge_next"], et["edge_prev"], et["node_bwd"], et["node_fwd"], self.x_ref,
                 et["bnodes"], self.params, self.ctr, self.crow_in, self.crow_out,
@@ -272,17 +281,22 @@ class Contacts:
     #: the values of ``solver.contact_integration``
     INTEGRATIONS = ("lumped", "consistent")
 
-    def set_integration(self, mode: str) -> None:
+    def set_integration(self, mode: str, min_length: float = 0.0) -> None:
         """How a contact point's force integrates the traction along its boundary:
         "lumped" (its own traction times its tributary length: the trapezoid rule) or
         "consistent" (the traction interpolated linearly between neighbouring points:
-        exact for a linear gap; :func:`dfem.kernels.contacts.consistent_forces`)."""
+        exact for a linear gap; :func:`dfem.kernels.contacts.consistent_forces`), the latter
+        only on the boundary segments at least ``min_length`` [m] long (the others lumped)."""
         from dfem.errors import DfemInputError
 
         if mode not in self.INTEGRATIONS:
             raise DfemInputError("solver.contact_integration", mode,
                                  f"one of {list(self.INTEGRATIONS)}")
-        self.params[kc.P_CONS] = 1.0 if mode == "consistent" else 0.0
+        if not min_length >= 0.0:
+            raise DfemInputError("consistent_min_length", min_length, "a length >= 0 [m]")
+        self._consistent = mode == "consistent"
+        self.params[kc.P_CONS] = 1.0 if self._consistent else 0.0
+        self.consistent_min_length = float(min_length)
 
     def set_run(self, dt: float, *, parallel: bool = False, time: float | None = None,
                 step: int | None = None) -> None:

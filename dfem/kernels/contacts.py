@@ -451,7 +451,7 @@ def contact_forces_ser(n, node_x, node_v, node_fc, edges, ci, cp, cs, cm, cside,
 
 @njit(cache=True, error_model="numpy")
 def neighbour_table(n, n_def, ci, cp, cside, edge_nodes, edge_block, edge_len0, node_bwd,
-                    node_fwd, head, nxt, cnb, cnw):
+                    node_fwd, head, nxt, cnb, cnw, min_len):
     """The consistent integration's table of the current points (:func:`consistent_forces`).
 
     For each point c and each of its sides, the point at the far end of that side:
@@ -459,7 +459,9 @@ def neighbour_table(n, n_def, ci, cp, cside, edge_nodes, edge_block, edge_len0, 
     carrying that edge), ``cnb[c, 1]`` that of the node that starts its backward edge, and
     ``cnw[c, :]`` their weights h w / 3 (h the side's half-length, w = Lw / the point's
     half-lengths); -1 and 0 where the side is not the point's, has no point or a point
-    without length, and for the points of rigid (slaved) nodes (``>= n_def``). Between
+    without length, for the points of rigid (slaved) nodes (``>= n_def``), and where the
+    side's boundary segment is shorter than ``min_len`` [m] (0: every segment consistent;
+    a segment is one point's side and its neighbour's, so both keep the same rule). Between
     broad-phase rebuilds no point changes its node, sides, target block or Lw, so the table
     holds until the contacts change (:meth:`dfem.contact.state.Contacts.kernel_args` makes
     it). ``head`` (nodes) is -1 on entry and again on exit; ``nxt`` is scratch."""
@@ -488,7 +490,7 @@ def neighbour_table(n, n_def, ci, cp, cside, edge_nodes, edge_block, edge_len0, 
         tb = edge_block[ci[c, CI_EDGE]]
         for side, bit, h, j, other in ((0, 2, hf, edge_nodes[node_fwd[i], 1], 1),
                                        (1, 1, hb, edge_nodes[node_bwd[i], 0], 2)):
-            if (sides & bit) == 0:
+            if (sides & bit) == 0 or 2.0 * h < min_len:
                 continue
             k = head[j]
             while k >= 0 and not (edge_block[ci[k, CI_EDGE]] == tb

@@ -22,6 +22,11 @@ from dfem.build import MeshedScene, mesh_scene
 from dfem.errors import require
 from dfem.scene import ContactMaterial, Scene
 
+#: solver.contact_integration = "coarse": consistent on the boundary segments longer than
+#: this multiple of mesh.zone_size. The mesher keeps every segment of a uniform mesh at
+#: most 1.001 x zone_size (the example's 1,199 specimen edges), so 1.25 picks only the
+#: segments that outer_zone_size or grading made longer.
+COARSE_SEGMENT = 1.25
 
 def set_threads(n: int) -> int:
     import numba
@@ -213,7 +218,10 @@ def build_common(
         body_material=body_material(bodies) if body_material else None,
     )
     s = scene.solver
-    contacts.set_integration(s.contact_integration)
+    if s.contact_integration == "coarse":
+        contacts.set_integration("consistent", COARSE_SEGMENT * scene.mesh.zone_size)
+    else:
+        contacts.set_integration(s.contact_integration)
     solver = Solver(
         model,
         damping=s.damping,
