@@ -204,10 +204,11 @@ class SolverSpec(_Strict):
     #: "lumped" (its own traction times its tributary length, the trapezoid rule) or
     #: "consistent" (linear between neighbouring points: exact for a linear gap, so a
     #: flaw's rotation stiffness does not depend on how finely the zones sample it), or
-    #: "coarse" (consistent only on the boundary segments longer than 1.25 x
+    #: "coarse" (the default: consistent only on the boundary segments longer than 1.25 x
     #: mesh.zone_size, where mesh.outer_zone_size or mesh.grading coarsened the zones;
-    #: lumped elsewhere, so a mesh without coarser zones runs exactly as "lumped")
-    contact_integration: Literal["lumped", "consistent", "coarse"] = "lumped"
+    #: lumped elsewhere, so a mesh without coarser zones runs exactly as "lumped"; the
+    #: band model needs it, docs/performance.md)
+    contact_integration: Literal["lumped", "consistent", "coarse"] = "coarse"
     threads: Annotated[int, Field(ge=0, le=256)] = 0
 
 
