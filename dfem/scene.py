@@ -206,8 +206,8 @@ class SolverSpec(_Strict):
     #: flaw's rotation stiffness does not depend on how finely the zones sample it), or
     #: "coarse" (the default: consistent only on the boundary segments longer than 1.25 x
     #: mesh.zone_size, where mesh.outer_zone_size or mesh.grading coarsened the zones;
-    #: lumped elsewhere, so a mesh without coarser zones runs exactly as "lumped"; the
-    #: band model needs it, docs/performance.md)
+    #: lumped elsewhere, so a uniform mesh, whose segments gmsh keeps at about zone_size
+    #: at most, runs exactly as "lumped"; the band model needs it, docs/performance.md)
     contact_integration: Literal["lumped", "consistent", "coarse"] = "coarse"
     threads: Annotated[int, Field(ge=0, le=256)] = 0
 

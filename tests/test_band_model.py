@@ -400,30 +400,40 @@ def test_short_rigid_band_direct_shear_runs(tmp_path):
     assert abs(res["energy_balance_error"]) < 1e-6
 
 
-def test_coarse_integration_only_on_the_coarsened_segments():
-    """``solver.contact_integration = "coarse"``: the consistent rule on the boundary
-    segments longer than COARSE_SEGMENT x mesh.zone_size, which only the band model's
-    coarser zones make; the full model keeps no consistent side and the kernel's lumped
-    path (P_CONS 0), so it runs as "lumped"."""
+#: the 0.3 H band of docs/performance.md on the direct shear example (16x zones outside,
+#: graded 0.1)
+BAND_03H = [f"tessellation.band_width={0.3 * H:g}", "mesh.outer_zone_size=0.032",
+            "mesh.grading=0.1"]
+
+
+@pytest.mark.parametrize("example,sets", [("direct_shear.toml", []), ("ucs.toml", []),
+                                          ("brazilian.toml", []),
+                                          ("direct_shear.toml", BAND_03H)])
+def test_coarse_rule_on_the_examples(example, sets):
+    """The default ``solver.contact_integration = "coarse"`` leaves the shipped examples
+    exactly lumped: gmsh keeps every specimen segment of their uniform meshes below
+    COARSE_SEGMENT x mesh.zone_size, so no point gets a consistent side and the kernel
+    takes its lumped path. The band model of the example has such segments.
+    ``pytest -s -k coarse_rule`` prints the longest segment and the share above the cut."""
     from dfem.contact.state import kc  # the kernels as the contacts import them
     from dfem.labtests.base import COARSE_SEGMENT
     from dfem.run import build_test
 
-    coarse = 'solver.contact_integration="coarse"'
-    band = [f"tessellation.band_width={0.5 * H}", "mesh.outer_zone_size=0.024"]
-    for sets, expect_consistent in (([], False), (band, True)):
-        lab = build_test(scene(*SHORT, coarse, *sets))
-        c = lab.contacts
-        assert c.consistent_min_length == pytest.approx(COARSE_SEGMENT * 0.006)
-        c.kernel_args()  # makes the neighbour table and sets P_CONS
-        n = c.count
-        seg = c.et["edge_len0"]
-        nd = c.model.deformable_node_count
-        m = c.et["edge_nodes"][:, 0] < nd
-        # the mesher's uniform segments stay below the cut; the band's outer ones do not
-        assert (seg[m].max() > c.consistent_min_length) == expect_consistent
-        assert bool((c.cnb[:n] >= 0).any()) == expect_consistent
-        assert c.params[kc.P_CONS] == (1.0 if expect_consistent else 0.0)
-        # every consistent side lies on a segment at least the cut long (cnw = h w / 3,
-        # w = Lw / (the point's half-lengths): nonzero exactly where cnb is set)
-        assert np.all((c.cnb[:n] >= 0) == (c.cnw[:n] > 0))
+    s = load_scene(ROOT / "examples" / example, sets)
+    assert s.solver.contact_integration == "coarse"  # the default
+    lab = build_test(s)
+    c = lab.contacts
+    et = c.et
+    m = et["edge_nodes"][:, 0] < c.model.deformable_node_count
+    ratio = et["edge_len0"][m] / s.mesh.zone_size
+    print(f"{example} {' '.join(sets)}: {m.sum()} specimen segments, longest "
+          f"{ratio.max():.4f} x zone_size, {100 * (ratio > COARSE_SEGMENT).mean():.1f} % "
+          f"above {COARSE_SEGMENT}")
+    assert c.consistent_min_length == pytest.approx(COARSE_SEGMENT * s.mesh.zone_size)
+    c.kernel_args()  # makes the neighbour table and sets P_CONS
+    band = bool(sets)
+    # a weight (h w / 3) exactly where a neighbour is set
+    assert np.all((c.cnb[: c.count] >= 0) == (c.cnw[: c.count] > 0))
+    assert (ratio.max() > COARSE_SEGMENT) == band
+    assert bool((c.cnb[: c.count] >= 0).any()) == band
+    assert c.params[kc.P_CONS] == (1.0 if band else 0.0)

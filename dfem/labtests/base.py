@@ -23,10 +23,12 @@ from dfem.errors import require
 from dfem.scene import ContactMaterial, Scene
 
 #: solver.contact_integration = "coarse": consistent on the boundary segments longer than
-#: this multiple of mesh.zone_size. The mesher keeps every segment of a uniform mesh at
-#: most 1.001 x zone_size (the example's 1,199 specimen edges), so 1.25 picks only the
-#: segments that outer_zone_size or grading made longer.
+#: this multiple of mesh.zone_size. gmsh keeps the segments of a uniform mesh at about
+#: zone_size at most (measured: at most 1.0013 x on the specimen edges of the direct
+#: shear, UCS and Brazilian examples), so 1.25 picks only the segments that
+#: outer_zone_size or grading made longer.
 COARSE_SEGMENT = 1.25
+
 
 def set_threads(n: int) -> int:
     import numba
