@@ -41,6 +41,7 @@ import json
 import os
 import platform
 import resource
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -161,24 +162,23 @@ def main(argv=None) -> dict:
         checked = False
         for tag, setting, bw, ox, sets, mode in cases:
             name = tag + "_" + setting.replace(" ", "").replace(",", "_")
-            if bw is None and tag in known and checked:
-                full[tag] = known[tag]
-                rows.append(known[tag])
-                print(f"{tag:22s} full: read from --full-from", flush=True)
-                continue
-            r = run_case(out / name, sets)
-            if bw is None and tag in known:  # the check that the full model still repeats
-                if r["peak_shear_stress"] != known[tag]["peak_shear_stress"]:
-                    raise RuntimeError(f"{tag}: the full model's peak {r['peak_shear_stress']!r}"
-                                       f" differs from --full-from's "
-                                       f"{known[tag]['peak_shear_stress']!r}")
-                checked = True
+            if bw is None and tag in known:
+                how = "read from --full-from"
+                if not checked:  # the first one is run again: the full model must repeat
+                    peak = run_case(out / name, sets)["peak_shear_stress"]
+                    if peak != known[tag]["peak_shear_stress"]:
+                        raise RuntimeError(f"{tag}: the full model's peak {peak!r} differs "
+                                           f"from --full-from's "
+                                           f"{known[tag]['peak_shear_stress']!r}")
+                    checked = True
+                    how = "repeats --full-from's peak to the digit"
                 # the rerun only checks: the timings stay the report's, measured with the
                 # rest of its rows (this run shares the cores with whatever runs beside it)
                 full[tag] = known[tag]
                 rows.append(known[tag])
-                print(f"{tag:22s} full: repeats --full-from's peak to the digit", flush=True)
+                print(f"{tag:22s} full: {how}", flush=True)
                 continue
+            r = run_case(out / name, sets)
             # the same process with (almost) no shearing: import, setup, consolidation and
             # pictures, so process_cpu_s - overhead_cpu_s is the CPU time of the shear loop
             stub = run_case(out / (name + "_stub"), sets + [f"test.max_shear_displacement={STUB}"])
@@ -262,8 +262,6 @@ def seed_summary(reports: list[dict]) -> str:
     """Each band setting against the full model over the seeds of one or more reports: the
     bias (mean signed per-seed error) with its standard error, the mean and largest
     |error|, and the speed-ups of the summed loop CPU and of the summed cost model."""
-    import statistics
-
     rows = [r for rep in reports for r in rep["rows"]]
     full = {r["case"]: r for r in rows if r["band_width_H"] is None}
     groups: dict[tuple, list] = {}
@@ -294,8 +292,6 @@ def full_versus(base: list[dict], other: list[dict]) -> str:
     """The full model and the band settings of ``other`` reports against the full model of
     ``base`` reports (e.g. another solver option), case by case over the seeds both hold:
     the mean signed error with its standard error."""
-    import statistics
-
     ref = {r["case"]: r for rep in base for r in rep["rows"] if r["band_width_H"] is None}
     groups: dict[tuple, list] = {}
     for rep in other:

@@ -24,8 +24,9 @@ same variant:
   (consistent only on the segments the coarser zones made longer), against the example's
   full model: ``full coarse`` must give it to the digit.
 
-Every case is one ``dfem run examples/direct_shear.toml`` with ``solver.threads=1`` and
-no VTU frames; the shear stress is read from its ``history.csv``. Writes
+Every case is examples/direct_shear.toml with these ``--set`` overrides, one thread, no VTU
+frames, two side by side (:func:`dfem.labtests.sweep.run_tasks`); the shear stress is read
+from its ``history.csv``. Writes
 ``benchmarks/results/band_stiffness.json`` and prints the table of docs/performance.md.
 """
 
@@ -34,17 +35,19 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import os
-import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from dfem.labtests.sweep import run_tasks, task  # noqa: E402
+from dfem.scene import load_scene  # noqa: E402
+
 SCENE = ROOT / "examples" / "direct_shear.toml"
 OUT = ROOT / "benchmarks" / "results" / "band_stiffness.json"
-DFEM = Path(sys.executable).with_name("dfem")
 H = 0.05  #: specimen height of examples/direct_shear.toml [m]
 ZONE = 2.0e-3  #: its mesh.zone_size [m]
 READ_AT = (0.1e-3, 0.3e-3)  #: shear displacements the stress is read at [m]
@@ -71,22 +74,25 @@ E10 = ["materials.rock.young_modulus=4.5e10"]
 K10 = ["materials.flaw.normal_stiffness=4e11", "materials.flaw.shear_stiffness=2e11"]
 CONS = ['solver.contact_integration="consistent"']
 COARSE = ['solver.contact_integration="coarse"']
+#: the band rows without a named integration were measured with lumped points, the default
+#: before session 19 (the full models are the same with either: no segment is long enough)
+LUMPED = ['solver.contact_integration="lumped"']
 #: (variant, model, sets): each model is compared with the "full" model of its variant
 MODELS = [
     ("example", "full", []),
-    ("example", "band 1x", _band(1.0)),
-    ("example", "band 4x", _band(4.0)),
-    ("example", "band 16x", _band(16.0)),
-    ("example", "band 16x g0.1", _band(16.0, 0.1)),
+    ("example", "band 1x", LUMPED + _band(1.0)),
+    ("example", "band 4x", LUMPED + _band(4.0)),
+    ("example", "band 16x", LUMPED + _band(16.0)),
+    ("example", "band 16x g0.1", LUMPED + _band(16.0, 0.1)),
     ("example", "full 4 mm", ["mesh.zone_size=0.004"]),
     # consistent only on the coarsened segments: the full model must repeat "full" exactly
     ("example", "full coarse", COARSE),
     ("example", "band 16x coarse", COARSE + _band(16.0)),
     ("example", "band 16x g0.1 coarse", COARSE + _band(16.0, 0.1)),
     ("E x 10", "full", E10),
-    ("E x 10", "band 16x", E10 + _band(16.0)),
+    ("E x 10", "band 16x", E10 + LUMPED + _band(16.0)),
     ("k x 10", "full", K10),
-    ("k x 10", "band 16x", K10 + _band(16.0)),
+    ("k x 10", "band 16x", K10 + LUMPED + _band(16.0)),
     ("consistent", "full", CONS),
     ("consistent", "band 16x", CONS + _band(16.0)),
     ("consistent", "band 16x g0.1", CONS + _band(16.0, 0.1)),
@@ -94,13 +100,8 @@ MODELS = [
 ]
 
 
-def run(outdir: Path, sets: list[str]) -> dict:
-    cmd = [str(DFEM), "run", str(SCENE), "-o", str(outdir), "--quiet"]
-    for s in BASE + sets:
-        cmd += ["--set", s]
-    env = {**os.environ, "NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
-    subprocess.run(cmd, check=True, env=env)
-    res = json.loads((outdir / "result.json").read_text())
+def read(res: dict, outdir: Path) -> dict:
+    """The row of one finished run: its counts and the shear stress at READ_AT."""
     with open(outdir / "history.csv", newline="") as f:
         hist = [(float(r["shear_displacement"]), float(r["shear_stress"]))
                 for r in csv.DictReader(f)]
@@ -117,24 +118,28 @@ def main(argv=None) -> dict:
     ap.add_argument("--json", default=str(OUT))
     a = ap.parse_args(argv)
     out = Path(tempfile.mkdtemp(prefix="dfem_band_stiffness_"))
+    jobs = [(seed, variant, model, sets, out / f"s{seed}_{variant}_{model}".replace(" ", ""))
+            for seed in [int(s) for s in a.seeds.split(",") if s.strip()]
+            for variant, model, sets in MODELS]
+    # each scene as `dfem run --set` reads it; two runs side by side, one thread each
+    results = run_tasks([task(load_scene(SCENE, BASE + sets + [f"tessellation.seed={seed}"]),
+                              {}, d) for seed, _, _, sets, d in jobs], workers=2)
     rows = []
-    for seed in [int(s) for s in a.seeds.split(",") if s.strip()]:
-        full = {}
-        for variant, model, sets in MODELS:
-            name = f"s{seed}_{variant}_{model}".replace(" ", "")
-            r = run(out / name, sets + [f"tessellation.seed={seed}"])
-            r.update({"seed": seed, "variant": variant, "model": model, "sets": sets})
-            if model == "full":
-                full[variant] = r
-            f = full[variant]
-            r["ratio"] = [t / tf for t, tf in zip(r["shear_stress"], f["shear_stress"],
-                                                   strict=True)]
-            rows.append(r)
-            print(f"seed {seed} {variant:8s} {model:14s} zones {r['zones']:5d} contacts "
-                  f"{r['contacts']:5d}  tau " + "  ".join(
-                      f"{t / 1e6:.4f} MPa ({100 * (q - 1):+.1f} %)"
-                      for t, q in zip(r["shear_stress"], r["ratio"], strict=True)),
-                  flush=True)
+    full = {}
+    for (seed, variant, model, sets, d), res in zip(jobs, results, strict=True):
+        r = read(res, d)
+        r.update({"seed": seed, "variant": variant, "model": model, "sets": sets})
+        if model == "full":  # MODELS lists each variant's full model first
+            full[(seed, variant)] = r
+        f = full[(seed, variant)]
+        r["ratio"] = [t / tf for t, tf in zip(r["shear_stress"], f["shear_stress"],
+                                               strict=True)]
+        rows.append(r)
+        print(f"seed {seed} {variant:8s} {model:14s} zones {r['zones']:5d} contacts "
+              f"{r['contacts']:5d}  tau " + "  ".join(
+                  f"{t / 1e6:.4f} MPa ({100 * (q - 1):+.1f} %)"
+                  for t, q in zip(r["shear_stress"], r["ratio"], strict=True)),
+              flush=True)
     report = {"command": "python benchmarks/band_stiffness.py " + " ".join(argv or sys.argv[1:]),
               "date": time.strftime("%Y-%m-%d %H:%M"), "scene": str(SCENE.relative_to(ROOT)),
               "base_sets": BASE, "read_at_m": list(READ_AT), "rows": rows}

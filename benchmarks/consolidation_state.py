@@ -12,8 +12,8 @@ motion is booked as dilation. For each run this reads from ``result.json`` and
 ``history.csv``: the consolidation steps, the kinetic energy of the first history row
 (at the start of shearing) against its median between 0.1 and 0.5 mm of shear, the
 normal displacement after 20 um and 100 um of shear (a settled specimen barely dilates
-there) and ``dilation_at_peak``. Every run is one ``dfem run examples/direct_shear.toml``
-with ``solver.threads=1`` and no VTU frames, two side by side. Writes
+there) and ``dilation_at_peak``. The runs are examples/direct_shear.toml with no VTU
+frames, single-threaded, two side by side (:func:`dfem.labtests.sweep.run_tasks`). Writes
 ``benchmarks/results/consolidation_state.json`` and prints a markdown table.
 """
 
@@ -22,30 +22,26 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import os
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from dfem.labtests.sweep import run_tasks, task  # noqa: E402
+from dfem.scene import load_scene  # noqa: E402
+
 SCENE = ROOT / "examples" / "direct_shear.toml"
 OUT = ROOT / "benchmarks" / "results" / "consolidation_state.json"
-DFEM = Path(sys.executable).with_name("dfem")
 EARLY = (20e-6, 100e-6)  #: shear displacements the normal displacement is read at [m]
 SHEARING = (0.1e-3, 0.5e-3)  #: shear displacement range of the shearing kinetic energy [m]
 
 
-def run(outdir: Path, seed: int, sn: float) -> dict:
-    cmd = [str(DFEM), "run", str(SCENE), "-o", str(outdir), "--quiet",
-           "--set", f"tessellation.seed={seed}", "--set", f"test.normal_stress={sn:g}",
-           "--set", "solver.threads=1", "--set", "output.vtu_every=0"]
-    env = {**os.environ, "NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
-    subprocess.run(cmd, check=True, env=env)
-    res = json.loads((outdir / "result.json").read_text())
+def state(res: dict, outdir: Path, seed: int, sn: float) -> dict:
+    """The row of one finished run: its result and its ``history.csv``."""
     with open(outdir / "history.csv", newline="") as f:
         rows = [{k: float(v) for k, v in r.items()} for r in csv.DictReader(f)]
 
@@ -87,9 +83,12 @@ def main(argv=None) -> dict:
     seeds = [int(s) for s in a.seeds.split(",") if s.strip()]
     stresses = [float(s) for s in a.normal_stress.split(",") if s.strip()]
     tmp = Path(tempfile.mkdtemp(prefix="dfem_consolidation_"))
-    jobs = [(sn, s) for sn in stresses for s in seeds]
-    with ThreadPoolExecutor(2) as pool:  # two dfem processes side by side
-        rows = list(pool.map(lambda j: run(tmp / f"sn{j[0]:g}_s{j[1]}", j[1], j[0]), jobs))
+    jobs = [(sn, s, tmp / f"sn{sn:g}_s{s}") for sn in stresses for s in seeds]
+    scene = load_scene(SCENE)
+    results = run_tasks([task(scene, {"tessellation.seed": s, "test.normal_stress": sn,
+                                      "output.vtu_every": 0}, d) for sn, s, d in jobs],
+                        workers=2)
+    rows = [state(res, d, s, sn) for res, (sn, s, d) in zip(results, jobs, strict=True)]
     report = {"command": "python benchmarks/consolidation_state.py "
                          + " ".join(argv if argv is not None else sys.argv[1:]),
               "date": time.strftime("%Y-%m-%d %H:%M"), "scene": str(SCENE.relative_to(ROOT)),

@@ -6,13 +6,14 @@ not part of ``make bench``). Options: ``--zones 2.5e-3,2e-3,1.6e-3`` (the last i
 finest, the one the others are compared with), ``--cases k0.5_sn0.3,k0_sn0.3,k0_sn2.4``,
 ``--seeds 1,2,3,4``, ``--workers 2``, ``--json PATH``.
 
-Every run is ``dfem run examples/direct_shear.toml`` (its velocity, damping and mass
-scaling) with ``mesh.zone_size``, ``solver.contact_integration``, the case's normal stress,
-persistence and seed set, one thread, no VTU frames. For each integration, case and zone
-size the table gives the bias (mean over the seeds of the peak against the same seed's
-peak at the finest zones of the same integration) with its standard error, and the mean
-loop time (wall; the two workers share the machine). A second table gives the consistent
-peak against the lumped one at each zone size. ``--table JSON`` prints both from a report.
+Every run is examples/direct_shear.toml (its velocity, damping and mass scaling) with
+``mesh.zone_size``, ``solver.contact_integration``, the case's normal stress, persistence
+and seed set, one thread, no VTU frames (:func:`dfem.labtests.sweep.run_tasks`). For each
+integration, case and zone size the table gives the bias (mean over the seeds of the peak
+against the same seed's peak at the finest zones of the same integration) with its
+standard error, and the mean loop time (wall; the two workers share the machine). A second
+table gives the consistent peak against the lumped one at each zone size. ``--table
+JSON`` prints both from a report.
 Writes ``benchmarks/results/zone_convergence.json``.
 """
 
@@ -20,35 +21,25 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import resource
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from dfem.labtests.sweep import run_tasks, task  # noqa: E402
+from dfem.scene import load_scene  # noqa: E402
+
 SCENE = ROOT / "examples" / "direct_shear.toml"
 OUT = ROOT / "benchmarks" / "results" / "zone_convergence.json"
-DFEM = Path(sys.executable).with_name("dfem")
 MODES = ("lumped", "consistent")
-BASE = ["solver.threads=1", "output.vtu_every=0"]
-
-
-def run(outdir: Path, sets: list[str]) -> dict:
-    cmd = [str(DFEM), "run", str(SCENE), "-o", str(outdir), "--quiet"]
-    for s in BASE + sets:
-        cmd += ["--set", s]
-    env = {**os.environ, "NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
-    t0 = time.perf_counter()
-    subprocess.run(cmd, check=True, env=env)
-    res = json.loads((outdir / "result.json").read_text())
-    return {k: res[k] for k in ("peak_shear_stress", "shear_displacement_at_peak", "cycles",
-                                "zones", "contacts", "wall_time_s")} | {
-        "process_s": time.perf_counter() - t0}
+BASE = {"output.vtu_every": 0}  #: and one thread per run (run_tasks)
+#: the keys of result.json each row keeps
+KEEP = ("peak_shear_stress", "shear_displacement_at_peak", "cycles", "zones", "contacts",
+        "wall_time_s", "process_cpu_s")
 
 
 def main(argv=None) -> dict:
@@ -68,28 +59,24 @@ def main(argv=None) -> dict:
         for mode in MODES:
             for z in zones:
                 for seed in seeds:
-                    sets = [f"mesh.zone_size={z:g}", f'solver.contact_integration="{mode}"',
-                            f"test.normal_stress={float(sn[2:]) * 1e6:g}",
-                            f"joints.0.persistence={k[1:]}", f"tessellation.seed={seed}"]
+                    # the values as the --set text of the earlier version gave them
+                    # (0.3 x 1e6 is not 3e5 to the last bit)
+                    sets = {**BASE, "mesh.zone_size": z, "solver.contact_integration": mode,
+                            "test.normal_stress": float(f"{float(sn[2:]) * 1e6:g}"),
+                            "joints.0.persistence": float(k[1:]), "tessellation.seed": seed}
                     jobs.append(({"case": case, "mode": mode, "zone_size": z, "seed": seed},
                                  sets))
     # the finest and slowest first, so the two workers end together
     jobs.sort(key=lambda j: j[0]["zone_size"])
-
-    def go(job):
-        key, sets = job
-        name = f"{key['case']}_{key['mode']}_{key['zone_size']:g}_s{key['seed']}"
-        c0 = resource.getrusage(resource.RUSAGE_CHILDREN)
-        r = run(out / name, sets)
-        c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
-        r["process_cpu_s"] = (c1.ru_utime - c0.ru_utime) + (c1.ru_stime - c0.ru_stime)
-        print(name, f"peak {r['peak_shear_stress'] / 1e6:.4f} MPa  loop {r['wall_time_s']:.1f} s",
-              flush=True)
-        return {**key, **r, "sets": sets}
-
+    scene = load_scene(SCENE)
+    names = [f"{key['case']}_{key['mode']}_{key['zone_size']:g}_s{key['seed']}"
+             for key, _ in jobs]
     t0 = time.strftime("%Y-%m-%d %H:%M")
-    with ThreadPoolExecutor(a.workers) as ex:
-        rows = list(ex.map(go, jobs))
+    results = run_tasks([task(scene, sets, out / name)
+                         for (_, sets), name in zip(jobs, names, strict=True)],
+                        workers=a.workers)
+    rows = [{**key, **{f: res[f] for f in KEEP}, "sets": sets}
+            for (key, sets), res in zip(jobs, results, strict=True)]
     report = {"command": "python benchmarks/zone_convergence.py " + " ".join(argv or sys.argv[1:]),
               "date": t0, "date_end": time.strftime("%Y-%m-%d %H:%M"), "scene": str(
                   SCENE.relative_to(ROOT)), "base_sets": BASE, "rows": rows}

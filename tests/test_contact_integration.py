@@ -148,4 +148,3 @@ def test_consistent_only_on_segments_at_least_min_length():
     # no segment long enough: the kernel runs its lumped path (P_CONS 0), so a mesh with
     # no coarser zones repeats "lumped" to the digit
     assert flags == [1.0, 1.0, 0.0]
-

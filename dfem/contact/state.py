@@ -264,15 +264,14 @@ class Contacts:
         et = self.et
         if len(self.cnb) != self.capacity:  # buffers replaced (a checkpoint's restore)
             self._fit_scratch(self.capacity)
-        kc.neighbour_table(self.count, int(self.model.deformable_node_count), self.ci, self.cp,
-                           self.cside, et["edge_nodes"], et["edge_block"], et["edge_len0"],
-                           et["node_bwd"], et["node_fwd"], self.node_head, self.cnext,
-                           self.cnb, self.cnw, self.consistent_min_length)
+        sides = kc.neighbour_table(self.count, int(self.model.deformable_node_count), self.ci,
+                                   self.cp, self.cside, et["edge_nodes"], et["edge_block"],
+                                   et["edge_len0"], et["node_bwd"], et["node_fwd"],
+                                   self.node_head, self.cnext, self.cnb, self.cnw,
+                                   self.consistent_min_length)
         # the consistent pass only where the table has a neighbour: a model whose segments
         # are all shorter than consistent_min_length runs the lumped kernel path exactly
-        self.params[kc.P_CONS] = (
-            1.0 if self._consistent and bool((self.cnb[: self.count] >= 0).any()) else 0.0
-        )
+        self.params[kc.P_CONS] = 1.0 if self._consistent and sides > 0 else 0.0
         return (self.ci, self.cp, self.cs, self.cm, self.cside, self.cfo, et["edge_nodes"],
                 et["edge_next"], et["edge_prev"], et["node_bwd"], et["node_fwd"], self.x_ref,
                 et["bnodes"], self.params, self.ctr, self.crow_in, self.crow_out,
@@ -294,8 +293,7 @@ class Contacts:
                                  f"one of {list(self.INTEGRATIONS)}")
         if not min_length >= 0.0:
             raise DfemInputError("consistent_min_length", min_length, "a length >= 0 [m]")
-        self._consistent = mode == "consistent"
-        self.params[kc.P_CONS] = 1.0 if self._consistent else 0.0
+        self._consistent = mode == "consistent"  # kernel_args sets P_CONS from it
         self.consistent_min_length = float(min_length)
 
     def set_run(self, dt: float, *, parallel: bool = False, time: float | None = None,

@@ -464,7 +464,8 @@ def neighbour_table(n, n_def, ci, cp, cside, edge_nodes, edge_block, edge_len0, 
     a segment is one point's side and its neighbour's, so both keep the same rule). Between
     broad-phase rebuilds no point changes its node, sides, target block or Lw, so the table
     holds until the contacts change (:meth:`dfem.contact.state.Contacts.kernel_args` makes
-    it). ``head`` (nodes) is -1 on entry and again on exit; ``nxt`` is scratch."""
+    it). ``head`` (nodes) is -1 on entry and again on exit; ``nxt`` is scratch. Returns the
+    number of sides that got a neighbour (0: the consistent pass has nothing to do)."""
     for c in range(n):
         head[ci[c, CI_NODE]] = -1
     for c in range(n):
@@ -472,6 +473,7 @@ def neighbour_table(n, n_def, ci, cp, cside, edge_nodes, edge_block, edge_len0, 
         nxt[c] = head[i]
         head[i] = c
     third = 1.0 / 3.0
+    found = 0
     for c in range(n):
         cnb[c, 0] = -1
         cnb[c, 1] = -1
@@ -499,8 +501,10 @@ def neighbour_table(n, n_def, ci, cp, cside, edge_nodes, edge_block, edge_len0, 
             if k >= 0 and cp[k, CP_LW] > 0.0:
                 cnb[c, side] = k
                 cnw[c, side] = third * h * w
+                found += 1
     for c in range(n):
         head[ci[c, CI_NODE]] = -1
+    return found
 
 
 @njit(cache=True, error_model="numpy")
