@@ -1,7 +1,7 @@
 """The elastic shear stiffness of the band model against the full model.
 
-Run: ``.venv/bin/python benchmarks/band_stiffness.py`` (about 2 minutes; not part of
-``make bench``). Options: ``--seeds 1`` (comma list), ``--json PATH``.
+Run: ``.venv/bin/python benchmarks/band_stiffness.py`` (about 30 s for two seeds on two
+cores; not part of ``make bench``). Options: ``--seeds 1`` (comma list), ``--json PATH``.
 
 Why: most peaks of the band study (``benchmarks/band_model.py``) are read at the end of
 the 2 mm of shear, where the curve still rises, so a band model that is stiffer than the
