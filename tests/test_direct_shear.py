@@ -1,6 +1,7 @@
 """Direct shear template physics: a persistent frictional joint slides at sigma_n tan(phi)."""
 
 import math
+import statistics
 from pathlib import Path
 
 import pytest
@@ -119,15 +120,24 @@ def test_constant_normal_stiffness_follows_dilation(tmp_path):
     import csv
 
     rows = list(csv.DictReader(open(tmp_path / "history.csv")))
-    last = rows[-1]
-    dil = float(last["normal_displacement"])
-    target = sn0 + kcns * dil
-    assert target > 1.2 * sn0, f"the specimen hardly dilated ({dil:.2e} m): no CNS test"
+    dil = [float(r["normal_displacement"]) for r in rows]
+    target = [sn0 + kcns * d for d in dil]
+    assert target[-1] > 1.2 * sn0, f"the specimen hardly dilated ({dil[-1]:.2e} m): no CNS test"
+    # the servo's tracking error over the second half of the shear, row by row
+    half = len(rows) // 2
+    err = [
+        (float(r["normal_stress"]) - t) / t
+        for r, t in zip(rows[half:], target[half:], strict=True)
+    ]
     # 0.1 %: the target moves with the platen every step and the PI servo has no steady
-    # lag (measured 0.007 % in session 8, 0.087 % after the junction fix of session 15:
-    # the last row samples the servo's fluctuation, median 0.026 % over the second half);
-    # the earlier design, a target set once per history row, needed 3 % here
-    assert float(last["normal_stress"]) == pytest.approx(target, rel=1e-3)
+    # lag, so both the median error and its signed mean (a lag would bias it) are small
+    # (session 20, with the settled consolidation: median |error| 0.033 %, mean -0.024 %;
+    # before it 0.029 % and +0.009 %); the earlier design, a target set once per history
+    # row, needed 3 % here. Until session 20 this test read the last row alone, a single
+    # sample of the servo's fluctuation about the target (0.008 % then, -0.445 % with the
+    # settled consolidation; up to 0.95 % in single rows after a flaw breaks)
+    assert statistics.median(abs(e) for e in err) < 1e-3
+    assert abs(statistics.fmean(err)) < 1e-3
     assert res["normal_stiffness"] == kcns
 
 

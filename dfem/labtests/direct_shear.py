@@ -213,14 +213,16 @@ def build(scene: Scene) -> LabTest:
         y_start = last = top_y(st)
         for i in range(CONSOLIDATION_MAX_STEPS // chunk):
             run_with_contacts(solver, st, contacts, chunk, chunk=chunk)
-            if traction:
-                # the dead load is on from the start: consolidated when the top's settlement
-                # over a chunk is below 1 % of the settlement so far
-                y = top_y(st)
-                done = i >= 2 and abs(y - last) <= CONSOLIDATION_TOL * abs(y - y_start)
-                last = y
-            else:
-                done = abs(normal_stress(st) - target) <= CONSOLIDATION_TOL * max(target, 1.0)
+            # settled: the top's movement over a chunk is below 1 % of its settlement so far.
+            # A platen must also hold the normal stress; the stress alone is not enough, since
+            # it is reached while the specimen still moves, and what the platen then moves is
+            # booked as dilation (docs/labtests.md, "The zero of the normal displacement")
+            y = top_y(st)
+            done = i >= 2 and abs(y - last) <= CONSOLIDATION_TOL * abs(y - y_start)
+            last = y
+            if not traction:
+                done = done and (abs(normal_stress(st) - target)
+                                 <= CONSOLIDATION_TOL * max(target, 1.0))
             if done:
                 break
         ref["y_p0"] = top_y(st)
