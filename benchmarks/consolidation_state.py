@@ -69,7 +69,7 @@ def markdown(report: dict) -> str:
         early = " / ".join(f"{1e6 * u:+.1f}" for u in r["normal_displacement_early"])
         out.append(f"| {r['normal_stress'] / 1e6:g} | {r['seed']} | {r['prepare_steps']} | "
                    f"{r['kinetic_energy_at_start']:.3g} / {r['kinetic_energy_shearing']:.3g} "
-                   f"({ratio:.0f}x) | {early} | {1e3 * r['dilation_at_peak']:.4f} | "
+                   f"({ratio:.2g}x) | {early} | {1e3 * r['dilation_at_peak']:.4f} | "
                    f"{r['peak_shear_stress'] / 1e6:.4f} |")
     return "\n".join(out)
 
