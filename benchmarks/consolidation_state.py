@@ -4,11 +4,14 @@ Run: ``.venv/bin/python benchmarks/consolidation_state.py`` (about 2 minutes on 
 cores; not part of ``make bench``). Options: ``--seeds 1,2,3,4``, ``--normal-stress 1e6``
 (comma lists), ``--json PATH``.
 
-The template ends the consolidation at the first 200-step chunk whose normal stress is
-within 1 % of the target (``dfem.labtests.direct_shear.CONSOLIDATION_TOL``) and takes the
-platen's height there as the zero of the normal displacement. If the specimen is still
-moving then, the platen goes on settling (or rebounding) once the box moves, and that
-motion is booked as dilation. For each run this reads from ``result.json`` and
+The template takes the platen's height at the end of the consolidation as the zero of the
+normal displacement. If the specimen is still moving then, the platen goes on settling (or
+rebounding) once the box moves, and that motion is booked as dilation. Until session 20
+the consolidation ended at the first 200-step chunk whose normal stress was within 1 % of
+the target (``dfem.labtests.direct_shear.CONSOLIDATION_TOL``), and it was not settled
+then; since, the platen's movement over the chunk must also be within 1 % of its
+settlement (docs/labtests.md, "The zero of the normal displacement"), and this script
+measured both. For each run this reads from ``result.json`` and
 ``history.csv``: the consolidation steps, the kinetic energy of the first history row
 (at the start of shearing) against its median between 0.1 and 0.5 mm of shear, the
 normal displacement after 20 um and 100 um of shear (a settled specimen barely dilates
