@@ -1,0 +1,121 @@
+"""Is the persistence order at 0.3 MPa a numerical error of the defaults?
+
+Run: ``.venv/bin/python benchmarks/k_order_reference.py`` (about 10 minutes on two cores;
+not part of ``make bench``). Options: ``--seeds 1``, ``--persistence 0.5,0.7``,
+``--normal-stress 0.3e6``, ``--json PATH``; ``--markdown PATH`` prints the table of a
+written JSON.
+
+On the paper run's persistence scenes (examples/direct_shear.toml with the sections 6-8
+properties of :data:`dfem.labtests.paper.SERIES_30`) the strength does not fall from
+k = 0.5 to k = 0.7 at 0.3 MPa on seed 1 (docs/labtests.md, "The paper's studies,
+measured"). This runs those scenes with the example's settings and with the converged
+reference of docs/performance.md ("Speed against error": 1.6 mm zones, a constant
+0.005 m/s, local damping 0.6; ``benchmarks/speed_error.py``), and reads from each run the
+peak, where it is, whether the curve peaked within ``max_shear_displacement``, and the
+shear stress at a few shear displacements (``history.csv``). If the reference orders
+k = 0.5 above k = 0.7 where the defaults do not, the defaults' discretisation is what
+reverses the order; if it does not, the model itself does. Runs single-threaded, two side
+by side (:func:`dfem.labtests.sweep.run_tasks`). Writes
+``benchmarks/results/k_order_reference.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from dfem.labtests.paper import SERIES_30  # noqa: E402
+from dfem.labtests.sweep import run_tasks, task  # noqa: E402
+from dfem.scene import load_scene  # noqa: E402
+
+SCENE = ROOT / "examples" / "direct_shear.toml"
+OUT = ROOT / "benchmarks" / "results" / "k_order_reference.json"
+#: the converged reference at 0.3 MPa of docs/performance.md (speed_error.py's
+#: "0.005 m/s, damping 0.6"), at a constant velocity
+SETTINGS = {
+    "example": {},
+    "reference": {"mesh.zone_size": 0.0016, "test.shear_velocity": 0.005,
+                  "test.shear_velocity_reference_stress": None,
+                  "solver.damping_coefficient": 0.6},
+}
+READ_AT = (0.6e-3, 1.0e-3, 1.3e-3, 1.6e-3, 2.0e-3)  #: shear displacements read [m]
+
+
+def row(res: dict, outdir: Path, **key) -> dict:
+    with open(outdir / "history.csv", newline="") as f:
+        rows = [{k: float(v) for k, v in r.items()} for r in csv.DictReader(f)]
+
+    def at(d):
+        return min(rows, key=lambda r: abs(r["shear_displacement"] - d))["shear_stress"]
+
+    return {**key, "peak_shear_stress": res["peak_shear_stress"],
+            "shear_displacement_at_peak": res["shear_displacement_at_peak"],
+            "peak_reached": res["peak_reached"],
+            "shear_stress_at": [at(d) for d in READ_AT],
+            "cycles": res["cycles"], "loop_time_s": res["wall_time_s"]}
+
+
+def markdown(report: dict) -> str:
+    head = " / ".join(f"{1e3 * d:g}" for d in report["read_at_m"])
+    out = [f"| settings | seed | k | peak [MPa] | at [mm] | peaked | shear stress at {head} mm "
+           "[MPa] | cycles | loop time [s] |", "|---|---:|---:|---:|---:|---|---|---:|---:|"]
+    for r in report["rows"]:
+        taus = " / ".join(f"{t / 1e6:.3f}" for t in r["shear_stress_at"])
+        out.append(f"| {r['settings']} | {r['seed']} | {r['persistence']:g} | "
+                   f"{r['peak_shear_stress'] / 1e6:.3f} | "
+                   f"{1e3 * r['shear_displacement_at_peak']:.2f} | "
+                   f"{'yes' if r['peak_reached'] else 'no'} | {taus} | {r['cycles']} | "
+                   f"{r['loop_time_s']:.0f} |")
+    return "\n".join(out)
+
+
+def main(argv=None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--seeds", default="1")
+    ap.add_argument("--persistence", default="0.5,0.7")
+    ap.add_argument("--normal-stress", type=float, default=0.3e6)
+    ap.add_argument("--settings", default="example,reference")
+    ap.add_argument("--json", default=str(OUT))
+    a = ap.parse_args(argv)
+    seeds = [int(s) for s in a.seeds.split(",") if s.strip()]
+    ks = [float(k) for k in a.persistence.split(",") if k.strip()]
+    names = [s for s in a.settings.split(",") if s.strip()]
+    for n in names:
+        if n not in SETTINGS:
+            raise SystemExit(f"error: --settings: {n!r} is not one of {sorted(SETTINGS)}")
+    scene = load_scene(SCENE, SERIES_30)
+    tmp = Path(tempfile.mkdtemp(prefix="dfem_k_order_"))
+    # the slow reference runs first, so that the two workers finish together
+    jobs = [(n, s, k, tmp / f"{n}_s{s}_k{k:g}") for n in reversed(names) for s in seeds
+            for k in ks]
+    tasks = [task(scene, {**SETTINGS[n], "tessellation.seed": s, "joints.0.persistence": k,
+                          "test.normal_stress": a.normal_stress, "output.vtu_every": 0,
+                          "solver.threads": 1}, d) for n, s, k, d in jobs]
+    results = run_tasks(tasks, workers=2)
+    rows = [row(res, d, settings=n, seed=s, persistence=k)
+            for res, (n, s, k, d) in zip(results, jobs, strict=True)]
+    rows.sort(key=lambda r: (names.index(r["settings"]), r["seed"], r["persistence"]))
+    report = {"command": "python benchmarks/k_order_reference.py "
+                         + " ".join(argv if argv is not None else sys.argv[1:]),
+              "date": time.strftime("%Y-%m-%d %H:%M"), "scene": str(SCENE.relative_to(ROOT)),
+              "series": SERIES_30, "normal_stress": a.normal_stress,
+              "settings": SETTINGS, "read_at_m": list(READ_AT), "rows": rows}
+    Path(a.json).parent.mkdir(parents=True, exist_ok=True)
+    Path(a.json).write_text(json.dumps(report, indent=1) + "\n")
+    print(markdown(report))
+    return report
+
+
+if __name__ == "__main__":
+    if len(sys.argv) == 3 and sys.argv[1] == "--markdown":
+        print(markdown(json.loads(Path(sys.argv[2]).read_text())))
+    else:
+        main()
