@@ -55,7 +55,9 @@ from dfem.scene import Scene
 BOX_GAP_FRACTION = 0.10  #: gap between the box halves / specimen height
 WALL_FRACTION = 0.2  #: wall thickness / specimen height
 PLATEN_CLEARANCE_FRACTION = 0.02  #: platen clearance to each wall / specimen width
-CONSOLIDATION_TOL = 0.01  #: normal stress within 1 % of the target ends consolidation
+#: consolidation ends when the top moved by at most this fraction of its settlement over
+#: a chunk and (platen) the normal stress is within this fraction of the target
+CONSOLIDATION_TOL = 0.01
 CONSOLIDATION_MAX_STEPS = 200_000
 
 
