@@ -44,6 +44,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from _report import cli  # noqa: E402
 from band_model import BASE, SCENE, ZONE, H, _floats  # noqa: E402
 from cycle_parts import Parts, serial  # noqa: E402
 
@@ -179,7 +180,4 @@ def markdown(report: dict) -> str:
 
 
 if __name__ == "__main__":
-    if len(sys.argv) == 3 and sys.argv[1] == "--markdown":
-        print(markdown(json.loads(Path(sys.argv[2]).read_text())))
-    else:
-        main()
+    cli(main, markdown)

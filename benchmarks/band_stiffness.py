@@ -34,14 +34,14 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+
+from _report import cli, header, save  # noqa: E402
 
 from dfem.labtests.sweep import run_tasks, task  # noqa: E402
 from dfem.scene import load_scene  # noqa: E402
@@ -140,12 +140,9 @@ def main(argv=None) -> dict:
                   f"{t / 1e6:.4f} MPa ({100 * (q - 1):+.1f} %)"
                   for t, q in zip(r["shear_stress"], r["ratio"], strict=True)),
               flush=True)
-    report = {"command": "python benchmarks/band_stiffness.py " + " ".join(argv or sys.argv[1:]),
-              "date": time.strftime("%Y-%m-%d %H:%M"), "scene": str(SCENE.relative_to(ROOT)),
+    report = {**header(__file__, argv), "scene": str(SCENE.relative_to(ROOT)),
               "base_sets": BASE, "read_at_m": list(READ_AT), "rows": rows}
-    Path(a.json).parent.mkdir(parents=True, exist_ok=True)
-    Path(a.json).write_text(json.dumps(report, indent=1) + "\n")
-    print(markdown(report))
+    save(report, a.json, markdown(report))
     return report
 
 
@@ -164,7 +161,4 @@ def markdown(report: dict) -> str:
 
 
 if __name__ == "__main__":
-    if len(sys.argv) == 3 and sys.argv[1] == "--markdown":
-        print(markdown(json.loads(Path(sys.argv[2]).read_text())))
-    else:
-        main()
+    cli(main, markdown)

@@ -24,15 +24,15 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
 import statistics
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+
+from _report import cli, header, save  # noqa: E402
 
 from dfem.labtests.sweep import run_tasks, task  # noqa: E402
 from dfem.scene import load_scene  # noqa: E402
@@ -92,18 +92,11 @@ def main(argv=None) -> dict:
                                       "output.vtu_every": 0}, d) for sn, s, d in jobs],
                         workers=2)
     rows = [state(res, d, s, sn) for res, (sn, s, d) in zip(results, jobs, strict=True)]
-    report = {"command": "python benchmarks/consolidation_state.py "
-                         + " ".join(argv if argv is not None else sys.argv[1:]),
-              "date": time.strftime("%Y-%m-%d %H:%M"), "scene": str(SCENE.relative_to(ROOT)),
+    report = {**header(__file__, argv), "scene": str(SCENE.relative_to(ROOT)),
               "early_m": list(EARLY), "shearing_m": list(SHEARING), "rows": rows}
-    Path(a.json).parent.mkdir(parents=True, exist_ok=True)
-    Path(a.json).write_text(json.dumps(report, indent=1) + "\n")
-    print(markdown(report))
+    save(report, a.json, markdown(report))
     return report
 
 
 if __name__ == "__main__":
-    if len(sys.argv) == 3 and sys.argv[1] == "--markdown":
-        print(markdown(json.loads(Path(sys.argv[2]).read_text())))
-    else:
-        main()
+    cli(main, markdown)

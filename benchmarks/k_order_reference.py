@@ -23,14 +23,14 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+
+from _report import cli, header, save  # noqa: E402
 
 from dfem.labtests.paper import SERIES_30  # noqa: E402
 from dfem.labtests.sweep import run_tasks, task  # noqa: E402
@@ -103,19 +103,12 @@ def main(argv=None) -> dict:
     rows = [row(res, d, settings=n, seed=s, persistence=k)
             for res, (n, s, k, d) in zip(results, jobs, strict=True)]
     rows.sort(key=lambda r: (names.index(r["settings"]), r["seed"], r["persistence"]))
-    report = {"command": "python benchmarks/k_order_reference.py "
-                         + " ".join(argv if argv is not None else sys.argv[1:]),
-              "date": time.strftime("%Y-%m-%d %H:%M"), "scene": str(SCENE.relative_to(ROOT)),
+    report = {**header(__file__, argv), "scene": str(SCENE.relative_to(ROOT)),
               "series": SERIES_30, "normal_stress": a.normal_stress,
               "settings": SETTINGS, "read_at_m": list(READ_AT), "rows": rows}
-    Path(a.json).parent.mkdir(parents=True, exist_ok=True)
-    Path(a.json).write_text(json.dumps(report, indent=1) + "\n")
-    print(markdown(report))
+    save(report, a.json, markdown(report))
     return report
 
 
 if __name__ == "__main__":
-    if len(sys.argv) == 3 and sys.argv[1] == "--markdown":
-        print(markdown(json.loads(Path(sys.argv[2]).read_text())))
-    else:
-        main()
+    cli(main, markdown)

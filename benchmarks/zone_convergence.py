@@ -20,7 +20,6 @@ Writes ``benchmarks/results/zone_convergence.json``.
 from __future__ import annotations
 
 import argparse
-import json
 import statistics
 import sys
 import tempfile
@@ -29,6 +28,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+
+from _report import cli, header, save  # noqa: E402
 
 from dfem.labtests.sweep import run_tasks, task  # noqa: E402
 from dfem.scene import load_scene  # noqa: E402
@@ -71,19 +72,21 @@ def main(argv=None) -> dict:
     scene = load_scene(SCENE)
     names = [f"{key['case']}_{key['mode']}_{key['zone_size']:g}_s{key['seed']}"
              for key, _ in jobs]
-    t0 = time.strftime("%Y-%m-%d %H:%M")
+    head = header(__file__, argv)  # dated at the start
     results = run_tasks([task(scene, sets, out / name)
                          for (_, sets), name in zip(jobs, names, strict=True)],
                         workers=a.workers)
     rows = [{**key, **{f: res[f] for f in KEEP}, "sets": sets}
             for (key, sets), res in zip(jobs, results, strict=True)]
-    report = {"command": "python benchmarks/zone_convergence.py " + " ".join(argv or sys.argv[1:]),
-              "date": t0, "date_end": time.strftime("%Y-%m-%d %H:%M"), "scene": str(
-                  SCENE.relative_to(ROOT)), "base_sets": BASE, "rows": rows}
-    Path(a.json).parent.mkdir(parents=True, exist_ok=True)
-    Path(a.json).write_text(json.dumps(report, indent=1) + "\n")
-    print(table(report) + "\n\n" + versus(report))
+    report = {**head, "date_end": time.strftime("%Y-%m-%d %H:%M"),
+              "scene": str(SCENE.relative_to(ROOT)), "base_sets": BASE, "rows": rows}
+    save(report, a.json, tables(report))
     return report
+
+
+def tables(report: dict) -> str:
+    """Both tables of docs/performance.md from a report."""
+    return table(report) + "\n\n" + versus(report)
 
 
 def table(report: dict) -> str:
@@ -132,8 +135,4 @@ def versus(report: dict) -> str:
 
 
 if __name__ == "__main__":
-    if len(sys.argv) == 3 and sys.argv[1] == "--table":
-        rep = json.loads(Path(sys.argv[2]).read_text())
-        print(table(rep) + "\n\n" + versus(rep))
-    else:
-        main()
+    cli(main, tables, "--table")
