@@ -154,26 +154,36 @@ def _run(scene_path: str, out: str, sets: list[str], quiet: bool = False,
 
     from dfem.guards import DfemWarning
 
+    seen: set[str] = set()
+
+    def report(caught) -> None:
+        for w in caught:
+            if issubclass(w.category, DfemWarning) and str(w.message) not in seen:
+                seen.add(str(w.message))
+                print(f"warning: {w.message}", file=sys.stderr)
+            elif not issubclass(w.category, DfemWarning):
+                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", DfemWarning)
         lab = build_test(scene)  # every input check happens before anything is written
-    seen = set()
-    for w in caught:
-        if issubclass(w.category, DfemWarning) and str(w.message) not in seen:
-            seen.add(str(w.message))
-            print(f"warning: {w.message}", file=sys.stderr)
-        elif not issubclass(w.category, DfemWarning):
-            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
-    try:
-        res = run_test(lab, out, progress=None if not quiet else False,
-                       checkpoint_every=checkpoint_every, resume=ckpt)
-    except Exception as exc:
-        from dfem.errors import InstabilityError
+    report(caught)
+    # what goes wrong while the test runs but lets it go on (a consolidation that did not
+    # settle) is printed once the progress bar has gone, and is in result.json's warnings
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", DfemWarning)
+        try:
+            res = run_test(lab, out, progress=None if not quiet else False,
+                           checkpoint_every=checkpoint_every, resume=ckpt)
+        except Exception as exc:
+            from dfem.errors import InstabilityError
 
-        if isinstance(exc, InstabilityError):
-            print(f"run failed: {exc}\noutputs so far are in {out}", file=sys.stderr)
-            return 1
-        raise
+            if isinstance(exc, InstabilityError):
+                report(caught)
+                print(f"run failed: {exc}\noutputs so far are in {out}", file=sys.stderr)
+                return 1
+            raise
+    report(caught)
     if not quiet:
         print(summary_text(res))
         print(f"  -> {out}")

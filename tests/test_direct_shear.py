@@ -139,6 +139,34 @@ def test_constant_normal_stiffness_follows_dilation(tmp_path):
     assert statistics.median(abs(e) for e in err) < 1e-3
     assert abs(statistics.fmean(err)) < 1e-3
     assert res["normal_stiffness"] == kcns
+    assert res["consolidation_settled"] is True and not res["warnings"]
+
+
+def test_unsettled_consolidation_warns(tmp_path, capsys, monkeypatch):
+    """A consolidation that reaches its step cap before the platen settles still shears
+    (the run ends and its history is readable), but says so: one `warning:` line naming
+    test.normal_stress on stderr, the text in result.json's warnings and
+    consolidation_settled false. The cap is cut to 400 steps, two chunks, where the rule
+    cannot be met (it is first tried on the third chunk)."""
+    import json
+
+    import dfem.labtests.direct_shear as ds
+    from dfem.cli import main
+
+    monkeypatch.setattr(ds, "CONSOLIDATION_MAX_STEPS", 400)
+    out = tmp_path / "o"
+    rc = main(["run", str(ROOT / "examples" / "direct_shear.toml"), "-o", str(out), "--quiet",
+               "--set", "tessellation.edge_length=0.012", "--set", "mesh.zone_size=0.006",
+               "--set", "output.vtu_every=0", "--set", "test.max_shear_displacement=1e-4"])
+    err = capsys.readouterr().err
+    assert rc == 0, err
+    warn = [ln for ln in err.splitlines() if ln.startswith("warning:")]
+    assert len(warn) == 1 and "test.normal_stress" in warn[0], err
+    assert "did not settle within 400 steps" in warn[0]
+    res = json.loads((out / "result.json").read_text())
+    assert res["consolidation_settled"] is False
+    assert res["prepare_steps"] == 400
+    assert any("did not settle" in w for w in res["warnings"])
 
 
 def test_stress_scaled_shear_velocity():

@@ -27,6 +27,14 @@ def test_paper_quick_subset(tmp_path):
     k0 = [s for s in data["studies"]["persistence"] if s["label"] == "k0"][0]
     assert t1["table"]["peak_mean"] == k0["table"]["peak_mean"]
     assert "run once" in report
+    # every run settled before shearing, and the report would list one that did not
+    from dfem.labtests.paper import report as render
+
+    rows = [r for s in data["studies"]["persistence"] for r in s["rows"]]
+    assert all(r["consolidation_settled"] for r in rows)
+    assert "did not settle" not in report
+    data["studies"]["persistence"][0]["rows"][0]["consolidation_settled"] = False
+    assert "k0: **the consolidation did not settle**" in render(data)
 
 
 def test_paper_quick_traction(tmp_path):

@@ -78,7 +78,9 @@ class LabTest:
     loading_velocity: float
     info: dict = field(default_factory=dict)
     setup_time_s: float = 0.0
-    prepare: Callable | None = None  #: run before loading starts (e.g. consolidation)
+    #: run before loading starts (e.g. consolidation); returns the texts of warnings to
+    #: record (or None)
+    prepare: Callable | None = None
     #: run before every loading chunk, also after a resume (e.g. the constant normal
     #: stiffness servo target, which follows the dilation)
     control: Callable | None = None
@@ -320,7 +322,7 @@ def run_lab(
         if restored is None:
             t0 = time.perf_counter()
             if lab.prepare is not None:
-                lab.prepare(lab.state)
+                _prepare_warnings(lab, lab.prepare(lab.state))
             loop += time.perf_counter() - t0
             lab.info["prepare_steps"] = int(lab.state.step)
             end = lab.state.step + lab.max_steps
@@ -376,6 +378,21 @@ def run_lab(
     res.update(lab.info)
     lab.rows = rows
     return res
+
+
+def _prepare_warnings(lab, msgs) -> None:
+    """A ``prepare`` returns the texts of what went wrong but let the run go on (e.g. a
+    consolidation that reached its step cap): each goes into ``result.json``'s
+    ``warnings`` and is issued as a :class:`dfem.guards.DfemWarning`."""
+    if not msgs:
+        return
+    import warnings
+
+    from dfem.guards import DfemWarning
+
+    for m in msgs:
+        lab.info.setdefault("warnings", []).append(m)
+        warnings.warn(m, DfemWarning, stacklevel=3)
 
 
 def _progress(progress, total, desc):

@@ -212,7 +212,8 @@ def build(scene: Scene) -> LabTest:
 
         target = t.normal_stress
         chunk = 200
-        y_start = last = top_y(st)
+        y_start = last = prev = y = top_y(st)
+        done = False
         for i in range(CONSOLIDATION_MAX_STEPS // chunk):
             run_with_contacts(solver, st, contacts, chunk, chunk=chunk)
             # settled: the top's movement over a chunk is below 1 % of its settlement so far.
@@ -221,12 +222,13 @@ def build(scene: Scene) -> LabTest:
             # booked as dilation (docs/labtests.md, "The zero of the normal displacement")
             y = top_y(st)
             done = i >= 2 and abs(y - last) <= CONSOLIDATION_TOL * abs(y - y_start)
-            last = y
+            prev, last = last, y
             if not traction:
                 done = done and (abs(normal_stress(st) - target)
                                  <= CONSOLIDATION_TOL * max(target, 1.0))
             if done:
                 break
+        ref["consolidation_settled"] = bool(done)
         ref["y_p0"] = top_y(st)
         if tilting:
             ref["r_p0"] = float(st.body_q[p, 2])
@@ -251,6 +253,25 @@ def build(scene: Scene) -> LabTest:
             # constant normal stiffness: the servo's target follows the platen every step,
             # sigma_n0 + k_n (y - y0) (push = -1: the platen pushes down)
             solver.set_servo_stiffness(p, -kcns * W, ref["y_p0"])
+        if done:
+            return []
+        # shearing starts anyway, so that the run ends and its history can be read, but
+        # the user must know that the dilation's zero and maybe the peak carry the
+        # consolidation's motion
+        sn_now = normal_stress(st)
+        moved = abs(y - y_start)
+        return [
+            f"test.normal_stress = {target:g} Pa: the consolidation did not settle within"
+            f" {CONSOLIDATION_MAX_STEPS} steps (normal stress {sn_now:.4g} Pa, the top moved"
+            f" {abs(y - prev):.3g} m over the last {chunk} steps against {moved:.3g} m of"
+            f" settlement; settled: under {100 * CONSOLIDATION_TOL:g} % of it"
+            + ("" if traction else
+               f", with the normal stress within {100 * CONSOLIDATION_TOL:g} % of the target")
+            + ");"
+            " shearing started anyway, so the normal displacement and the peak may include"
+            " the consolidation's motion. The specimen may be failing under the normal"
+            " stress alone: check its strength and the flaw and joint properties"
+        ]
 
     def stop(rows):
         return rows[-1]["shear_displacement"] >= dmax
@@ -273,6 +294,8 @@ def build(scene: Scene) -> LabTest:
             # run (a hardening curve): the "peak" is then the stress at the end
             "peak_reached": bool(d[ip] < 0.95 * d[-1]),
             "normal_stiffness": None if kcns is None else float(kcns),
+            # False when the consolidation reached its step cap unsettled (a warning says so)
+            "consolidation_settled": bool(ref.get("consolidation_settled", True)),
         }
     # the shear stage; consolidation steps come on top
     max_steps = int(np.ceil(1.02 * dmax / v / solver.dt))

@@ -132,6 +132,9 @@ def envelope_finish(scene: Scene, results: list[dict], out: Path) -> dict:
             "shear_displacement_at_peak": r["shear_displacement_at_peak"],
             "dilation_at_peak": r["dilation_at_peak"],
             "peak_reached": bool(r.get("peak_reached", True)),
+            # False when the consolidation hit its step cap (result.json's warnings say so);
+            # a result.json written before the key existed reads as settled
+            "consolidation_settled": bool(r.get("consolidation_settled", True)),
             "cracks_tension": r["cracks"]["tension"],
             "cracks_shear": r["cracks"]["shear"],
             "wall_time_s": r["wall_time_s"],

@@ -562,15 +562,22 @@ def report(results: dict) -> str:
                 # study/label: the run folder relative to the report (it lies beside it)
                 rel = "/".join(Path(s["same_runs_as"]).parts[-2:])
                 lines.append(f"{s['label']}: the same scene as `{rel}`, run once.")
-            hard = [r for r in s["rows"] if not r.get("peak_reached", True)]
-            if hard:
-                lines.append(
-                    f"{s['label']}: still hardening at the end of the run (the maximum at"
-                    " `max_shear_displacement` is reported) at "
-                    + ", ".join(f"{r['normal_stress'] * 1e-6:.2f}"
-                                + (f" (seed {r['seed']})" if many else "") for r in hard)
-                    + " MPa."
-                )
+            # the entries whose result carries a caveat, by the row flag that marks it
+            for flag, what in (
+                ("peak_reached", "still hardening at the end of the run (the maximum at"
+                                 " `max_shear_displacement` is reported)"),
+                ("consolidation_settled", "**the consolidation did not settle** (its step"
+                                          " cap was reached; the run's result.json has the"
+                                          " warning)"),
+            ):
+                bad = [r for r in s["rows"] if not r.get(flag, True)]
+                if bad:
+                    lines.append(
+                        f"{s['label']}: {what} at "
+                        + ", ".join(f"{r['normal_stress'] * 1e-6:.2f}"
+                                    + (f" (seed {r['seed']})" if many else "") for r in bad)
+                        + " MPa."
+                    )
         if name in ck:
             lines += ["", "dfem's checks: `" + json.dumps(ck[name], default=float) + "`"]
     return "\n".join(lines) + "\n"
