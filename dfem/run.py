@@ -122,7 +122,10 @@ def _frames(scene: Scene, out: Path):
         from dfem.io.vtu import RunFrames
     except ImportError:  # pragma: no cover - output module not available yet
         return None
-    return RunFrames(out, every=scene.output.vtu_every)
+    # the frames are compressed and written on a thread of their own while the solver goes
+    # on (docs/performance.md, "VTU frames on a thread of their own"); run_lab waits for the
+    # last one
+    return RunFrames(out, every=scene.output.vtu_every, background=True)
 
 
 def _pictures(out: Path, lab, res: dict) -> None:

@@ -174,10 +174,14 @@ def test_vtu_every_zero_writes_the_final_state_only(tmp_path):
         "vtu/zones_000100.vtu", "vtu/contacts_000100.vtu"]
 
 
-def test_a_failed_write_leaves_the_previous_series_intact(tmp_path, monkeypatch):
+@pytest.mark.parametrize("background", [True, False])
+def test_a_failed_write_leaves_the_previous_series_intact(tmp_path, monkeypatch, background):
+    """On the writer thread (the default) the error comes out of the next flush (or the
+    next frame, or write_final); written at once, out of write itself."""
     model, state, contacts, *_ = build(steps=0)
-    w = FrameWriter(tmp_path, every=1)
+    w = FrameWriter(tmp_path, every=1, background=background)
     w.write(model, state, contacts)
+    w.flush()
     before = (tmp_path / "run.pvd").read_bytes()
     state.step, state.time = 1, 1e-6
 
@@ -187,8 +191,9 @@ def test_a_failed_write_leaves_the_previous_series_intact(tmp_path, monkeypatch)
         raise OSError("disk full")
 
     monkeypatch.setattr(meshio.vtu, "write", broken)
-    with pytest.raises(OSError):
+    with pytest.raises(OSError, match="disk full"):
         w.write(model, state, contacts)
+        w.flush()
     assert (tmp_path / "run.pvd").read_bytes() == before
     assert sorted(p.name for p in (tmp_path / "vtu").iterdir()) == [
         "contacts_000000.vtu", "zones_000000.vtu"]
@@ -201,3 +206,31 @@ def test_zones_mesh_without_rigid_blocks_has_one_cell_block():
     model = b.finalize()
     m = zones_mesh(model, model.state())
     assert [c.type for c in m.cells] == ["triangle"]
+
+
+def test_frames_on_the_writer_thread_are_those_written_at_once(tmp_path):
+    """background=True (what `dfem run` uses) writes the same bytes as writing each frame
+    at once, although the solver changes the state in place while the thread compresses
+    (the thread gets copies), and run.pvd lists every frame after write_final."""
+    from dfem.contact.driver import run_with_contacts
+
+    folders = {}
+    for background in (False, True):
+        model, state, contacts, solver, _ = build(steps=0)
+        folder = tmp_path / f"bg{int(background)}"
+        w = FrameWriter(folder, every=100, background=background)
+
+        def frame(s, w=w, model=model, contacts=contacts):
+            w.maybe_write(model, s, contacts)
+
+        frame(state)
+        run_with_contacts(solver, state, contacts, 600, chunk=100, callback=frame)
+        w.write_final(model, state, contacts)
+        assert w.frames_written == 7 and w._pool is None  # the thread is gone
+        folders[background] = folder
+    a, b = (sorted(p.relative_to(f) for f in [folders[k]] for p in f.rglob("*.vtu"))
+            for k in (False, True))
+    assert a == b and len(a) == 14
+    for rel in a:
+        assert (folders[False] / rel).read_bytes() == (folders[True] / rel).read_bytes(), rel
+    assert (folders[False] / "run.pvd").read_bytes() == (folders[True] / "run.pvd").read_bytes()

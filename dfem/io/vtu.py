@@ -210,14 +210,24 @@ class FrameWriter:
     plane : {"strain", "stress"}, the blocks' plane assumption (out-of-plane stress).
     resume : bool, keep the frames listed in an existing ``run.pvd``.
 
+    background : bool
+        (``dfem run`` sets it.) Compress and write the files on a thread of their own while
+        the solver goes on
+        (its compiled loop releases the GIL, and zlib does too): the caller's thread only
+        builds the frame's arrays, copies of the state. At most one frame is in flight;
+        :meth:`flush` waits for it, and :meth:`write_final` and :meth:`close` end with one.
+        ``run.pvd`` lists a frame once both of its files are in place, as without it.
+
     Call :meth:`maybe_write` after every chunk of steps (it is cheap when no frame is due)
     and :meth:`write_final` at the end (writes the final state unless it is already the last
-    frame). :attr:`seconds` is the wall time spent writing [s].
+    frame). :attr:`seconds` is the wall time the caller's thread spent on frames [s] (with
+    ``background``, building them and waiting for the one before), :attr:`write_seconds`
+    the time spent compressing and writing them, on whichever thread.
     """
 
     def __init__(self, folder: str | Path, *, every: int = 2000, plane: str = "strain",
                  compression: str | None = "zlib", resume: bool = False,
-                 pvd_name: str = "run.pvd", subdir: str = "vtu"):
+                 pvd_name: str = "run.pvd", subdir: str = "vtu", background: bool = False):
         if int(every) < 0:
             raise ValueError(f"output.vtu_every must be >= 0, not {every}")
         self.folder = Path(folder)
@@ -230,7 +240,11 @@ class FrameWriter:
         self.last_step: int | None = None
         self._next = 0
         self.seconds = 0.0
+        self.write_seconds = 0.0
         self.frames_written = 0
+        self.background = bool(background)
+        self._pool = None  # the writer thread, started with the first frame
+        self._pending = None  # the Future of the frame in flight
 
     def due(self, step: int) -> bool:
         """True when ``step`` has reached the next frame of the cadence."""
@@ -244,39 +258,93 @@ class FrameWriter:
         return False
 
     def write_final(self, model, state, contacts=None) -> None:
-        """Write the final state (always, unless it is already the last frame)."""
+        """Write the final state (always, unless it is already the last frame) and wait
+        until every frame is on disk."""
         if state.step != self.last_step:
             self.write(model, state, contacts)
+        self.flush()
 
     close = write_final
 
+    def flush(self) -> None:
+        """Wait for the frame in flight (re-raising what went wrong in writing it) and stop
+        the writer thread; the next frame starts it again. ``run.pvd`` then lists every
+        frame written (a checkpoint records it)."""
+        t0 = _time.perf_counter()
+        try:
+            self._wait()
+        finally:
+            if self._pool is not None:
+                self._pool.shutdown(wait=True)
+                self._pool = None
+            self.seconds += _time.perf_counter() - t0
+
+    def _wait(self) -> None:
+        if self._pending is not None:
+            fut, self._pending = self._pending, None
+            fut.result()
+
     def write(self, model, state, contacts=None) -> None:
-        """Write the frame of ``state`` now (``contacts``: Contacts, ContactArrays or None)."""
+        """Write the frame of ``state`` (``contacts``: Contacts, ContactArrays or None); with
+        ``background`` the files follow on the writer thread."""
         t0 = _time.perf_counter()
         step, t = int(state.step), float(state.time)
         tag = f"{step:06d}"
         fd = {"TimeValue": np.array([t]), "step": np.array([step])}
         rel = f"{self.subdir}/zones_{tag}.vtu"
-        write_vtu(self.folder / rel, zones_mesh(model, state, plane=self.plane), field_data=fd,
-                  compression=self.compression)
-        new = [(rel, ZONES_PART, "zones")]
+        files = [(rel, ZONES_PART, "zones", zones_mesh(model, state, plane=self.plane), fd)]
         if contacts is not None:
             arr = contacts if isinstance(contacts, ContactArrays) else contact_arrays(
                 contacts, state.node_x)
-            rel_c = f"{self.subdir}/contacts_{tag}.vtu"
-            write_vtu(self.folder / rel_c, contacts_mesh(arr),
-                      field_data={**fd, **contact_field_data(arr)}, compression=self.compression)
-            new.append((rel_c, CONTACTS_PART, "contacts"))
-        self.series.entries = [e for e in self.series.entries if e.file not in
-                               {r for r, _, _ in new}]
-        for r, part, name in new:
-            self.series.add(t, r, part=part, name=name)
-        self.series.write()
+            files.append((f"{self.subdir}/contacts_{tag}.vtu", CONTACTS_PART, "contacts",
+                          contacts_mesh(arr), {**fd, **contact_field_data(arr)}))
+        if not self.background:
+            self._write_files(t, files)
+        self._count(step)
+        if self.background:
+            # the solver goes on changing the state in place: the thread gets copies
+            files = [(r, part, name, _detached(mesh), fdata)
+                     for r, part, name, mesh, fdata in files]
+            self._wait()  # one frame in flight at most
+            if self._pool is None:
+                from concurrent.futures import ThreadPoolExecutor
+
+                self._pool = ThreadPoolExecutor(max_workers=1,
+                                                thread_name_prefix="dfem-vtu")
+            self._pending = self._pool.submit(self._write_files, t, files)
+        self.seconds += _time.perf_counter() - t0
+
+    def _count(self, step: int) -> None:
         self.last_step = step
         if self.every > 0:
             self._next = (step // self.every + 1) * self.every
         self.frames_written += 1
-        self.seconds += _time.perf_counter() - t0
+
+    def _write_files(self, t: float, files: list) -> None:
+        """Compress and write a frame's files, then list them in ``run.pvd``."""
+        t0 = _time.perf_counter()
+        for r, _, _, mesh, fdata in files:
+            write_vtu(self.folder / r, mesh, field_data=fdata, compression=self.compression)
+        names = {r for r, _, _, _, _ in files}
+        self.series.entries = [e for e in self.series.entries if e.file not in names]
+        for r, part, name, _, _ in files:
+            self.series.add(t, r, part=part, name=name)
+        self.series.write()
+        self.write_seconds += _time.perf_counter() - t0
+
+
+def _detached(mesh):
+    """A meshio Mesh whose arrays are copies: nothing the solver changes afterwards can
+    reach it."""
+    import meshio
+
+    cp = np.array  # copies by default
+    return meshio.Mesh(
+        cp(mesh.points),
+        [meshio.CellBlock(c.type, cp(c.data)) for c in mesh.cells],
+        point_data={k: cp(v) for k, v in mesh.point_data.items()},
+        cell_data={k: [cp(a) for a in v] for k, v in mesh.cell_data.items()},
+    )
 
 
 #: the name ``dfem.run`` looks for

@@ -550,7 +550,10 @@ def place_slaves(body_q, body_v, body_node_ptr, slave_r, node_x, node_v):
             node_v[i, 1] = body_v[b, 1] + om * rx
 
 
-@njit(cache=True, error_model="numpy")
+# nogil: the chunk runs without Python's lock, so that a VTU frame can be compressed and
+# written on another thread meanwhile (dfem.io.vtu.FrameWriter); nothing here touches
+# Python objects
+@njit(cache=True, nogil=True, error_model="numpy")
 def run_steps(nsteps, dt, parallel, zones, nodes, bodies, springs, contacts, loads, damping,
               acc, e_in0, guard_factor):
     """Advance ``nsteps`` steps of size ``dt`` [s]; returns (steps_done, status).
