@@ -113,6 +113,17 @@ def test_brazilian_strength_from_peak_load(tmp_path):
         2 * res["peak_load"] / (math.pi * d * t), rel=1e-12
     )  # the formula, to round-off
     assert res["peak_reached"] and res["tensile_strength"] > 0
+    # the curve: tensile stress against diametral strain (platen displacement / D), whose
+    # peak is the result's strength
+    import csv
+
+    rows = list(csv.DictReader(open(tmp_path / "history.csv")))
+    strain = [float(r["diametral_strain"]) for r in rows]
+    disp = [float(r["platen_displacement"]) for r in rows]
+    assert strain == pytest.approx([x / d for x in disp], rel=1e-12, abs=1e-300)
+    assert max(float(r["tensile_stress"]) for r in rows) == pytest.approx(
+        res["tensile_strength"], rel=1e-12)
+    assert (tmp_path / "stress_strain.png").stat().st_size > 0
 
 
 BAD_RUN = [

@@ -91,6 +91,27 @@ def _mark_peak(ax, x, y, fmt):
                     xytext=(6, 6), fontsize=8, color="tab:red")
 
 
+def _strain_curve(eps, stress, *, ylabel: str, xlabel: str, title: str, fmt: str,
+                  label: str | None = None, extra: tuple = ()):
+    """(fig, ax) of a test's stress [Pa] against a strain [-], drawn in MPa and 1e-3, then
+    the ``extra`` curves ((strain, stress, plot keywords), same units), the first curve's
+    peak marked with ``fmt``."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6, 4.2), dpi=150)
+    s = stress * 1e-6
+    ax.plot(eps * 1e3, s, color="k", lw=1.4, label=label)
+    for x, y, kw in extra:
+        ax.plot(x * 1e3, y * 1e-6, **kw)
+    if extra:
+        ax.legend(fontsize=8)
+    _mark_peak(ax, eps * 1e3, s, fmt)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, wrap=True)
+    ax.grid(alpha=0.3)
+    return fig, ax
+
+
 def plot_stress_strain(history, path: str | Path | None = None, *, title: str = ""):
     """UCS: axial stress [MPa] against axial strain (and lateral strain, dashed, if given).
 
@@ -98,18 +119,26 @@ def plot_stress_strain(history, path: str | Path | None = None, *, title: str = 
     applied), optional ``lateral_strain`` [-].
     """
     h = history_columns(history)
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(6, 4.2), dpi=150)
-    eps, s = h["axial_strain"], h["axial_stress"] * 1e-6
-    ax.plot(eps * 1e3, s, color="k", lw=1.4, label="axial")
-    if "lateral_strain" in h:
-        ax.plot(h["lateral_strain"] * 1e3, s, color="0.5", lw=1.2, ls="--", label="lateral")
-        ax.legend(fontsize=8)
-    _mark_peak(ax, eps * 1e3, s, "{:.2f} MPa")
-    ax.set_xlabel("strain [10$^{-3}$]")
-    ax.set_ylabel("axial stress [MPa]")
-    ax.set_title(title or "Uniaxial compression", wrap=True)
-    ax.grid(alpha=0.3)
+    lateral = (() if "lateral_strain" not in h else
+               ((h["lateral_strain"], h["axial_stress"],
+                 {"color": "0.5", "lw": 1.2, "ls": "--", "label": "lateral"}),))
+    fig, _ = _strain_curve(h["axial_strain"], h["axial_stress"], ylabel="axial stress [MPa]",
+                           xlabel="strain [10$^{-3}$]", title=title or "Uniaxial compression",
+                           fmt="{:.2f} MPa", label="axial", extra=lateral)
+    return _finish(fig, path)
+
+
+def plot_brazilian(history, path: str | Path | None = None, *, title: str = ""):
+    """Brazilian: the tensile stress 2 F / (pi D t) [MPa] against the diametral strain
+    (platen displacement / D), peak marked.
+
+    ``history``: ``diametral_strain`` [-], ``tensile_stress`` [Pa].
+    """
+    h = history_columns(history)
+    fig, _ = _strain_curve(h["diametral_strain"], h["tensile_stress"],
+                           ylabel="tensile stress 2P / (pi D t) [MPa]",
+                           xlabel="diametral strain (platen displacement / D) [10$^{-3}$]",
+                           title=title or "Brazilian test", fmt="{:.3f} MPa")
     return _finish(fig, path)
 
 

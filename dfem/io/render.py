@@ -282,9 +282,14 @@ def write_run_pictures(folder, model, state, contacts=None, history=None, kind: 
                 plot.plot_crack_map, state.node_x, model.zone_nodes, arrays, title=title)
     if history is not None:
         h = plot.history_columns(history)
-        if kind in ("ucs", "brazilian") and "axial_stress" in h and "axial_strain" in h:
+        if kind == "ucs" and "axial_stress" in h and "axial_strain" in h:
             _safely(written, "stress_strain.png", _plot_to, out / "stress_strain.png",
                     plot.plot_stress_strain, h, title=title)
+        # until 2026-12-22 the Brazilian test wrote no curve: its history has no axial
+        # columns, and docs/output.md promised one
+        if kind == "brazilian" and "tensile_stress" in h and "diametral_strain" in h:
+            _safely(written, "stress_strain.png", _plot_to, out / "stress_strain.png",
+                    plot.plot_brazilian, h, title=title)
         if kind == "direct_shear" and "shear_stress" in h and "shear_displacement" in h:
             _safely(written, "shear.png", _plot_to, out / "shear.png", plot.plot_direct_shear,
                     h, title=title)

@@ -58,9 +58,11 @@ def build(scene: Scene) -> LabTest:
     def measure(st):
         row = common_row(st, solver, contacts)
         F = float(st.body_f[top, 1])  # [N/m]
+        d = y_top0 - float(st.body_q[top, 1])
         row.update(
             {
-                "platen_displacement": y_top0 - float(st.body_q[top, 1]),
+                "platen_displacement": d,
+                "diametral_strain": d / D,  # platen displacement / diameter [-]
                 "load": F * thick,
                 "tensile_stress": 2.0 * F / (math.pi * D),
             }
@@ -92,7 +94,8 @@ def build(scene: Scene) -> LabTest:
         measure=measure,
         stop=stop,
         result=result,
-        columns=history_columns(["platen_displacement", "load", "tensile_stress"]),
+        columns=history_columns(["platen_displacement", "diametral_strain", "load",
+                                 "tensile_stress"]),
         max_steps=max_steps,
         loading_velocity=v,
         setup_time_s=t_setup,
