@@ -165,3 +165,47 @@ def test_picture_title_states_what_ran():
     t = picture_title(sc)
     assert t.startswith(sc.title)
     assert "normal stress 0.3 MPa" in t and "k = 0.7" in t and "seed 4" in t
+
+
+def test_brazilian_jam_warning_reads_the_split():
+    """jam_warning: None for one peak with small dips; for a split (a fall below 0.9 of
+    the running maximum) followed by a higher jammed peak, a text naming
+    test.stop_post_peak with the split's stress and the fall."""
+    import numpy as np
+
+    from dfem.labtests.brazilian import jam_warning
+
+    D, t = 0.05, 1.0
+    strain = np.linspace(0, 0.06, 7)
+    clean = np.array([0.0, 10.0, 20.0, 19.5, 30.0, 20.0, 10.0]) * 1e3  # a 2.5 % dip
+    assert jam_warning(clean, strain, 4, D, t) is None
+    jam = np.array([0.0, 20.0, 30.0, 22.5, 40.0, 60.0, 30.0]) * 1e3  # falls 25 %, rises
+    text = jam_warning(jam, strain, 5, D, t)
+    split = 2 * 30e3 / (math.pi * D * t) / 1e6
+    assert text.startswith("test.stop_post_peak") and f"{split:.4g} MPa" in text
+    assert "fell by 25 %" in text and "stop_post_peak = 0.9" in text
+
+
+def test_brazilian_jam_warns_in_a_real_run(tmp_path, capsys):
+    """Seed 6 of the example with the scene default stop_post_peak = 0.7 splits at
+    0.717 MPa, falls by 24 % and jams to 1.593 MPa (docs/labtests.md, "Brazilian"): dfem run
+    says so in one warning line and in result.json; with the example's 0.9 it stops at
+    the split and does not warn."""
+    from dfem.cli import main
+
+    common = ["--quiet", "--set", "tessellation.seed=6", "--set", "output.vtu_every=0"]
+    rc = main(["run", str(EX / "brazilian.toml"), "-o", str(tmp_path / "a"), *common,
+               "--set", "test.stop_post_peak=0.7"])
+    err = capsys.readouterr().err
+    assert rc == 0, err
+    lines = [ln for ln in err.splitlines() if ln.startswith("warning:")]
+    assert len(lines) == 1 and "test.stop_post_peak" in lines[0] and "jammed" in lines[0]
+    res = json.loads((tmp_path / "a" / "result.json").read_text())
+    assert any("jammed" in w for w in res["warnings"])
+    rc = main(["run", str(EX / "brazilian.toml"), "-o", str(tmp_path / "b"), *common])
+    err = capsys.readouterr().err
+    assert rc == 0 and "warning:" not in err, err
+    res_b = json.loads((tmp_path / "b" / "result.json").read_text())
+    # the split, read from the jammed run's warning, is the 0.9 run's strength
+    assert f"{res_b['tensile_strength'] / 1e6:.4g} MPa" in lines[0]
+    assert res["tensile_strength"] > 1.5 * res_b["tensile_strength"]

@@ -322,7 +322,7 @@ def run_lab(
         if restored is None:
             t0 = time.perf_counter()
             if lab.prepare is not None:
-                _prepare_warnings(lab, lab.prepare(lab.state))
+                _record_warnings(lab, lab.prepare(lab.state))
             loop += time.perf_counter() - t0
             lab.info["prepare_steps"] = int(lab.state.step)
             end = lab.state.step + lab.max_steps
@@ -376,15 +376,18 @@ def run_lab(
             "energy_balance_error": float(en["balance_error"]),
         }
     )
-    res.update(lab.result(rows))
+    out = dict(lab.result(rows))
+    _record_warnings(lab, out.pop("warnings", None))  # a result may warn too
+    res.update(out)
     res.update(lab.info)
     lab.rows = rows
     return res
 
 
-def _prepare_warnings(lab, msgs) -> None:
-    """A ``prepare`` returns the texts of what went wrong but let the run go on (e.g. a
-    consolidation that reached its step cap): each goes into ``result.json``'s
+def _record_warnings(lab, msgs) -> None:
+    """A ``prepare`` returns, and a ``result`` may hold under ``"warnings"``, the texts of
+    what went wrong but let the run go on (a consolidation that reached its step cap, a
+    Brazilian disc that jammed after it split): each goes into ``result.json``'s
     ``warnings`` and is issued as a :class:`dfem.guards.DfemWarning`."""
     if not msgs:
         return

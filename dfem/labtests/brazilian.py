@@ -30,6 +30,31 @@ from dfem.scene import Scene
 MAX_DIAMETRAL_STRAIN = 0.10  #: safety stop [-], far past the peak of a rock-like disc
 
 
+#: a fall of the load below this fraction of its running maximum is a split of the disc
+#: (examples/brazilian.toml stops there): on the example's seeds 1-8 the dips before a
+#: peak were at most 4.1 %, the splits 24-29 % (docs/labtests.md, "Brazilian")
+SPLIT_DROP = 0.9
+
+
+def jam_warning(P, strain, ip: int, D: float, thick: float) -> str | None:
+    """The warning text when the peak load ``P[ip]`` came after a split (the load fell
+    below :data:`SPLIT_DROP` x its running maximum before it), else None: the split halves
+    then jammed between the platens, and the peak is not the disc's tensile strength."""
+    run = np.maximum.accumulate(P[: ip + 1])
+    below = np.flatnonzero(P[: ip + 1] < SPLIT_DROP * run)
+    if not len(below):
+        return None
+    i = int(below[0])
+    j = int(np.argmax(P[: i + 1]))  # the load at the split
+    low = float(P[j : ip + 1].min())  # how far it fell before the halves jammed
+    sig = 2.0 * P[j] / (math.pi * D * thick)
+    return (f"test.stop_post_peak: the disc split at {sig / 1e6:.4g} MPa (diametral strain "
+            f"{strain[j]:.3g}; the load then fell by {100 * (1 - low / P[j]):.0f} %) and "
+            f"then carried more, up to {2 * P[ip] / (math.pi * D * thick) / 1e6:.4g} MPa, as "
+            "its halves jammed between the platens; tensile_strength is that later peak. "
+            f"Set test.stop_post_peak = {SPLIT_DROP:g} to end the test at the split")
+
+
 def build(scene: Scene) -> LabTest:
     sp = scene.specimen
     if sp.shape != "disc":
@@ -76,7 +101,9 @@ def build(scene: Scene) -> LabTest:
     def result(rows):
         P = np.array([r["load"] for r in rows])
         ip = peak_index(P)
+        warn = jam_warning(P, np.array([r["diametral_strain"] for r in rows]), ip, D, thick)
         return {
+            **({"warnings": [warn]} if warn else {}),
             "peak_load": float(P[ip]),
             "tensile_strength": float(2.0 * P[ip] / (math.pi * D * thick)),
             "platen_displacement_at_peak": float(rows[ip]["platen_displacement"]),
