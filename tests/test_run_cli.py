@@ -177,10 +177,14 @@ def test_brazilian_jam_warning_reads_the_split():
 
     D, t = 0.05, 1.0
     strain = np.linspace(0, 0.06, 7)
+    cracked = [False, False, True, True, True, True, True]
     clean = np.array([0.0, 10.0, 20.0, 19.5, 30.0, 20.0, 10.0]) * 1e3  # a 2.5 % dip
-    assert jam_warning(clean, strain, 4, D, t) is None
+    assert jam_warning(clean, strain, cracked, 4, D, t) is None
+    # a 50 % dip before any flaw failed is elastic ripple (the platen seating), not a split
+    seating = np.array([0.0, 10.0, 5.0, 19.5, 30.0, 20.0, 10.0]) * 1e3
+    assert jam_warning(seating, strain, [False, False, False] + cracked[3:], 4, D, t) is None
     jam = np.array([0.0, 20.0, 30.0, 22.5, 40.0, 60.0, 30.0]) * 1e3  # falls 25 %, rises
-    text = jam_warning(jam, strain, 5, D, t)
+    text = jam_warning(jam, strain, cracked, 5, D, t)
     split = 2 * 30e3 / (math.pi * D * t) / 1e6
     assert text.startswith("test.stop_post_peak") and f"{split:.4g} MPa" in text
     assert "fell by 25 %" in text and "stop_post_peak = 0.9" in text

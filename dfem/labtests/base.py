@@ -468,9 +468,15 @@ def peak_index(values: np.ndarray) -> int:
 
 
 def post_peak_stop(column: str, fraction: float) -> Callable:
-    """Stop rule: the last row's ``column`` fell below ``fraction`` x its peak, after it."""
+    """Stop rule: the last row's ``column`` fell below ``fraction`` x its peak, after it,
+    once a flaw has failed. Before the first failure a dip is elastic ripple (a platen
+    seating on a disc's polygonal outline), not failure: with a fraction near 1 it could
+    otherwise end a test at a tiny load."""
 
     def stop(rows):
+        last = rows[-1]
+        if last.get("cracks_tension", 1) + last.get("cracks_shear", 0) == 0:
+            return False
         s = np.array([r[column] for r in rows])
         ip = peak_index(s)
         return ip < len(s) - 1 and s[ip] > 0 and s[-1] < fraction * s[ip]

@@ -36,12 +36,14 @@ MAX_DIAMETRAL_STRAIN = 0.10  #: safety stop [-], far past the peak of a rock-lik
 SPLIT_DROP = 0.9
 
 
-def jam_warning(P, strain, ip: int, D: float, thick: float) -> str | None:
+def jam_warning(P, strain, cracked, ip: int, D: float, thick: float) -> str | None:
     """The warning text when the peak load ``P[ip]`` came after a split (the load fell
-    below :data:`SPLIT_DROP` x its running maximum before it), else None: the split halves
-    then jammed between the platens, and the peak is not the disc's tensile strength."""
+    below :data:`SPLIT_DROP` x its running maximum before it, with a flaw failed:
+    ``cracked`` per row), else None: the split halves then jammed between the platens,
+    and the peak is not the disc's tensile strength."""
     run = np.maximum.accumulate(P[: ip + 1])
-    below = np.flatnonzero(P[: ip + 1] < SPLIT_DROP * run)
+    below = np.flatnonzero(np.asarray(cracked[: ip + 1], bool) & (run > 0)
+                           & (P[: ip + 1] < SPLIT_DROP * run))
     if not len(below):
         return None
     i = int(below[0])
@@ -101,7 +103,9 @@ def build(scene: Scene) -> LabTest:
     def result(rows):
         P = np.array([r["load"] for r in rows])
         ip = peak_index(P)
-        warn = jam_warning(P, np.array([r["diametral_strain"] for r in rows]), ip, D, thick)
+        cracked = [r["cracks_tension"] + r["cracks_shear"] > 0 for r in rows]
+        warn = jam_warning(P, np.array([r["diametral_strain"] for r in rows]), cracked, ip,
+                           D, thick)
         return {
             **({"warnings": [warn]} if warn else {}),
             "peak_load": float(P[ip]),
