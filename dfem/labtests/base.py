@@ -467,15 +467,16 @@ def peak_index(values: np.ndarray) -> int:
     return int(np.argmax(values)) if len(values) else 0
 
 
-def post_peak_stop(column: str, fraction: float) -> Callable:
-    """Stop rule: the last row's ``column`` fell below ``fraction`` x its peak, after it,
-    once a flaw has failed. Before the first failure a dip is elastic ripple (a platen
-    seating on a disc's polygonal outline), not failure: with a fraction near 1 it could
-    otherwise end a test at a tiny load."""
+def post_peak_stop(column: str, fraction: float, *, after_failure: bool = False) -> Callable:
+    """Stop rule: the last row's ``column`` fell below ``fraction`` x its peak, after it;
+    with ``after_failure`` only once a flaw has failed (the Brazilian: before the first
+    failure a dip is elastic ripple of the platens seating on the disc's polygonal
+    outline, not failure, and with a fraction near 1 it could end a test at a tiny load;
+    a UCS specimen whose peak is a joint sliding has no failed flaw at all)."""
 
     def stop(rows):
         last = rows[-1]
-        if last.get("cracks_tension", 1) + last.get("cracks_shear", 0) == 0:
+        if after_failure and last["cracks_tension"] + last["cracks_shear"] == 0:
             return False
         s = np.array([r[column] for r in rows])
         ip = peak_index(s)

@@ -98,7 +98,7 @@ def build(scene: Scene) -> LabTest:
 
     frac = scene.test.stop_post_peak
 
-    stop = post_peak_stop("load", frac)
+    stop = post_peak_stop("load", frac, after_failure=True)
 
     def result(rows):
         P = np.array([r["load"] for r in rows])
