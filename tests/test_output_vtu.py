@@ -208,10 +208,27 @@ def test_zones_mesh_without_rigid_blocks_has_one_cell_block():
     assert [c.type for c in m.cells] == ["triangle"]
 
 
+def test_frame_meshes_share_no_memory_with_the_state_or_the_contacts():
+    """What the writer thread reads while the solver goes on: no array of a frame's meshes
+    may be a view of the state's or the contacts' arrays (the solver changes those in
+    place)."""
+    from dfem.io.vtu import contacts_mesh
+
+    model, state, contacts, *_ = build(steps=200)
+    meshes = [zones_mesh(model, state), contacts_mesh(contact_arrays(contacts, state.node_x))]
+    frame = [a for m in meshes for a in (
+        [m.points] + [c.data for c in m.cells] + list(m.point_data.values())
+        + [b for v in m.cell_data.values() for b in v])]
+    live = [v for obj in (state, contacts) for v in vars(obj).values()
+            if isinstance(v, np.ndarray)]
+    assert len(frame) > 10 and len(live) > 10
+    assert not any(np.shares_memory(a, b) for a in frame for b in live)
+
+
 def test_frames_on_the_writer_thread_are_those_written_at_once(tmp_path):
     """background=True (what `dfem run` uses) writes the same bytes as writing each frame
-    at once, although the solver changes the state in place while the thread compresses
-    (the thread gets copies), and run.pvd lists every frame after write_final."""
+    at once, although the solver changes the state in place while the thread compresses,
+    and run.pvd lists every frame after write_final."""
     from dfem.contact.driver import run_with_contacts
 
     folders = {}

@@ -65,7 +65,7 @@ def _scene_data(scene) -> dict:
 
 def save_checkpoint(outdir, lab, *, rows, loop_end, wall_time, frames=None) -> Path:
     """Write the checkpoint of ``lab`` (a LabTest) now; returns its path."""
-    if frames is not None and hasattr(frames, "flush"):
+    if frames is not None:
         frames.flush()  # the frame in flight is in run.pvd before the checkpoint lists it
     st, sv, ct = lab.state, lab.solver, lab.contacts
     arrays = {f"state_{k}": getattr(st, k) for k in _STATE}

@@ -214,7 +214,9 @@ class FrameWriter:
         (``dfem run`` sets it.) Compress and write the files on a thread of their own while
         the solver goes on
         (its compiled loop releases the GIL, and zlib does too): the caller's thread only
-        builds the frame's arrays, copies of the state. At most one frame is in flight;
+        builds the frame's arrays, which share no memory with the state or the contacts
+        (a ``ContactArrays`` passed in is the caller's to leave alone until the next
+        :meth:`flush`). At most one frame is in flight;
         :meth:`flush` waits for it, and :meth:`write_final` and :meth:`close` end with one.
         ``run.pvd`` lists a frame once both of its files are in place, as without it.
 
@@ -298,13 +300,10 @@ class FrameWriter:
                 contacts, state.node_x)
             files.append((f"{self.subdir}/contacts_{tag}.vtu", CONTACTS_PART, "contacts",
                           contacts_mesh(arr), {**fd, **contact_field_data(arr)}))
-        if not self.background:
-            self._write_files(t, files)
-        self._count(step)
         if self.background:
-            # the solver goes on changing the state in place: the thread gets copies
-            files = [(r, part, name, _detached(mesh), fdata)
-                     for r, part, name, mesh, fdata in files]
+            # the solver goes on changing the state in place while the thread writes: the
+            # meshes hold no array of the state or the contacts (zones_mesh and
+            # contact_arrays build their own; tests/test_output_vtu.py checks it)
             self._wait()  # one frame in flight at most
             if self._pool is None:
                 from concurrent.futures import ThreadPoolExecutor
@@ -312,13 +311,13 @@ class FrameWriter:
                 self._pool = ThreadPoolExecutor(max_workers=1,
                                                 thread_name_prefix="dfem-vtu")
             self._pending = self._pool.submit(self._write_files, t, files)
-        self.seconds += _time.perf_counter() - t0
-
-    def _count(self, step: int) -> None:
+        else:
+            self._write_files(t, files)
         self.last_step = step
         if self.every > 0:
             self._next = (step // self.every + 1) * self.every
         self.frames_written += 1
+        self.seconds += _time.perf_counter() - t0
 
     def _write_files(self, t: float, files: list) -> None:
         """Compress and write a frame's files, then list them in ``run.pvd``."""
@@ -332,19 +331,6 @@ class FrameWriter:
         self.series.write()
         self.write_seconds += _time.perf_counter() - t0
 
-
-def _detached(mesh):
-    """A meshio Mesh whose arrays are copies: nothing the solver changes afterwards can
-    reach it."""
-    import meshio
-
-    cp = np.array  # copies by default
-    return meshio.Mesh(
-        cp(mesh.points),
-        [meshio.CellBlock(c.type, cp(c.data)) for c in mesh.cells],
-        point_data={k: cp(v) for k, v in mesh.point_data.items()},
-        cell_data={k: [cp(a) for a in v] for k, v in mesh.cell_data.items()},
-    )
 
 
 #: the name ``dfem.run`` looks for

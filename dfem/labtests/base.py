@@ -362,7 +362,7 @@ def run_lab(
             bar.close()
         if hist:
             hist.close()
-        if frames is not None and hasattr(frames, "flush"):
+        if frames is not None:
             frames.flush()  # a frame still being written on its thread is finished
     if frames is not None:
         frames.write_final(lab.model, lab.state, lab.contacts)
