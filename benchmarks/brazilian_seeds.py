@@ -1,21 +1,25 @@
 """The Brazilian example over Voronoi seeds: its tensile strength, mean and spread.
 
 Run: ``.venv/bin/python benchmarks/brazilian_seeds.py`` (about a minute on two cores; not
-part of ``make bench``). Options: ``--seeds 8`` (seeds 1 to N), ``--json PATH``;
+part of ``make bench``). Options: ``--seeds 8`` (seeds 1 to N), ``--set KEY=VALUE``
+(repeatable, as ``dfem run --set``, e.g. ``test.stop_post_peak=0.7``), ``--json PATH``;
 ``--markdown PATH`` prints the table of a written JSON.
 
 ``examples/brazilian.toml`` (a 50 mm disc of 7 mm Voronoi blocks with Table 1's flaws,
 flat rigid platens at 0.02 m/s) on each seed: the tensile strength 2 P / (pi D t) from the
-peak load, the diametral strain at the peak, the cracks at the end of the run (tension and
-shear) and the loop time. The summary gives the mean, the sample standard deviation, the
-standard error of the mean and the ratio of the mean to the flaws' own tensile strength
-(``materials.flaw.tensile_strength``). Runs single-threaded, two side by side
-(:func:`dfem.labtests.sweep.run_tasks`). Writes ``benchmarks/results/brazilian_seeds.json``.
+peak load, the diametral strain at the peak, the largest fall of the load below its
+running maximum before the peak (a split that the run went on past shows here), the
+cracks at the end of the run (tension and shear) and the loop time. The summary gives the
+mean, the sample standard deviation, the standard error of the mean and the ratio of the
+mean to the flaws' own tensile strength (``materials.flaw.tensile_strength``). Runs
+single-threaded, two side by side (:func:`dfem.labtests.sweep.run_tasks`). Writes
+``benchmarks/results/brazilian_seeds.json``.
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 import statistics
 import sys
 import tempfile
@@ -35,12 +39,13 @@ OUT = ROOT / "benchmarks" / "results" / "brazilian_seeds.json"
 
 def markdown(rep: dict) -> str:
     out = [f"Command: `{rep['command']}` ({rep['date']}).", "",
-           "| seed | tensile strength [MPa] | diametral strain at peak [10^-3] | cracks "
-           "tension / shear | cycles | loop time [s] |",
-           "|---:|---:|---:|---|---:|---:|"]
+           "| seed | tensile strength [MPa] | diametral strain at peak [10^-3] | largest "
+           "fall before the peak [%] | cracks tension / shear | cycles | loop time [s] |",
+           "|---:|---:|---:|---:|---|---:|---:|"]
     for r in rep["rows"]:
         out.append(f"| {r['seed']} | {r['tensile_strength'] / 1e6:.3f} | "
-                   f"{1e3 * r['diametral_strain_at_peak']:.1f} | {r['cracks_tension']} / "
+                   f"{1e3 * r['diametral_strain_at_peak']:.1f} | "
+                   f"{100 * r['fall_before_peak']:.1f} | {r['cracks_tension']} / "
                    f"{r['cracks_shear']} | {r['cycles']} | {r['loop_time_s']:.1f} |")
     s = rep["summary"]
     out += ["", f"Mean {s['mean'] / 1e6:.3f} MPa, standard deviation {s['std'] / 1e6:.3f} MPa "
@@ -51,14 +56,29 @@ def markdown(rep: dict) -> str:
     return "\n".join(out)
 
 
+def fall_before_peak(outdir: Path) -> float:
+    """The largest fall of the run's load below its running maximum before the peak, as a
+    fraction of that maximum (0 for a curve that only rose to its peak)."""
+    with open(outdir / "history.csv", newline="") as f:
+        P = [float(r["load"]) for r in csv.DictReader(f)]
+    ip = max(range(len(P)), key=P.__getitem__)
+    top, worst = 0.0, 0.0
+    for p in P[:ip]:
+        top = max(top, p)
+        if top > 0:
+            worst = max(worst, 1.0 - p / top)
+    return worst
+
+
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=8)
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--json", default=str(OUT))
     a = ap.parse_args(argv)
     if a.seeds < 2:
         raise SystemExit(f"error: --seeds = {a.seeds}: at least 2 for a spread")
-    scene = load_scene(SCENE)
+    scene = load_scene(SCENE, a.set)
     tmp = Path(tempfile.mkdtemp(prefix="dfem_brazilian_seeds_"))
     seeds = list(range(1, a.seeds + 1))
     tasks = [task(scene, {"tessellation.seed": s, "output.vtu_every": 0, "solver.threads": 1},
@@ -67,6 +87,7 @@ def main(argv: list[str] | None = None) -> dict:
     D = scene.specimen.diameter
     rows = [{"seed": s, "tensile_strength": r["tensile_strength"],
              "diametral_strain_at_peak": r["platen_displacement_at_peak"] / D,
+             "fall_before_peak": fall_before_peak(tmp / f"seed_{s}"),
              "peak_reached": r["peak_reached"], "cracks_tension": r["cracks"]["tension"],
              "cracks_shear": r["cracks"]["shear"], "cycles": r["cycles"],
              "loop_time_s": r["wall_time_s"]} for s, r in zip(seeds, results, strict=True)]
@@ -77,7 +98,8 @@ def main(argv: list[str] | None = None) -> dict:
                "sem": std / len(ts) ** 0.5, "min": min(ts), "max": max(ts),
                "flaw_tensile_strength": flaw_t, "ratio_to_flaw_tensile_strength": mean / flaw_t,
                "all_peaked": all(r["peak_reached"] for r in rows)}
-    rep = {**header(__file__, argv), "scene": str(SCENE.relative_to(ROOT)), "rows": rows,
+    rep = {**header(__file__, argv), "scene": str(SCENE.relative_to(ROOT)), "sets": a.set,
+           "rows": rows,
            "summary": summary}
     save(rep, a.json, markdown(rep))
     return rep
