@@ -17,15 +17,24 @@ k = 0.5 above k = 0.7 where the defaults do not, the defaults' discretisation is
 reverses the order; if it does not, the model itself does. Runs single-threaded, two side
 by side (:func:`dfem.labtests.sweep.run_tasks`). Writes
 ``benchmarks/results/k_order_reference.json``.
+
+Over many tessellations (``--settings example --seeds 1,2,...``) the table ends with the
+mean peak per k and the paired differences between neighbouring k (the same tessellation
+in both; docs/labtests.md, "The persistence order over tessellations"). ``--combine A.json
+B.json ...`` prints that summary over the rows of several reports (e.g. two batches of
+seeds) without running anything.
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import json
 import sys
 import tempfile
 from pathlib import Path
+
+import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -74,7 +83,50 @@ def markdown(report: dict) -> str:
                    f"{1e3 * r['shear_displacement_at_peak']:.2f} | "
                    f"{'yes' if r['peak_reached'] else 'no'} | {taus} | {r['cycles']} | "
                    f"{r['loop_time_s']:.0f} |")
+    for name in dict.fromkeys(r["settings"] for r in report["rows"]):
+        summary = ordering(report["rows"], name)
+        out += ["", *summary] if summary else []
     return "\n".join(out)
+
+
+def ordering(rows: list[dict], settings: str) -> list[str]:
+    """With two or more seeds: per k the mean and standard deviation of the peak over the
+    seeds, and for each pair of neighbouring k the mean over the seeds of the paired
+    difference (lower k minus higher k, the same tessellation in both), its standard
+    error (standard deviation / sqrt(seeds)) and on how many seeds the lower k is the
+    stronger. Seeds without a run of both k are left out of that pair."""
+    peak = {(r["seed"], r["persistence"]): r["peak_shear_stress"] / 1e6 for r in rows
+            if r["settings"] == settings}
+    rising = {(r["seed"], r["persistence"]): not r["peak_reached"] for r in rows
+              if r["settings"] == settings}
+    seeds = sorted({s for s, _ in peak})
+    ks = sorted({k for _, k in peak})
+    if len(seeds) < 2:
+        return []
+    out = [f"{settings}, over seeds {', '.join(map(str, seeds))}:", "",
+           "| k | seeds | peak mean ± sd [MPa] | still rising at the end |",
+           "|---:|---:|---|---:|"]
+    for k in ks:
+        v = np.array([peak[s, k] for s in seeds if (s, k) in peak])
+        up = sum(rising[s, k] for s in seeds if (s, k) in peak)
+        out.append(f"| {k:g} | {v.size} | {v.mean():.3f} ± {v.std(ddof=1):.3f} | "
+                   f"{up} of {v.size} |")
+    out += ["", "| pair | seeds | paired difference mean [MPa] | standard error [MPa] | "
+            "mean / standard error | seeds with the lower k stronger | the others: the higher "
+            "k still rising at the end |",
+            "|---|---:|---:|---:|---:|---:|---|"]
+    for lo, hi in zip(ks[:-1], ks[1:], strict=True):
+        both = [s for s in seeds if (s, lo) in peak and (s, hi) in peak]
+        d = np.array([peak[s, lo] - peak[s, hi] for s in both])
+        if d.size < 2:
+            continue
+        se = d.std(ddof=1) / np.sqrt(d.size)
+        inverted = [s for s, x in zip(both, d, strict=True) if x <= 0]
+        climb = ", ".join(f"seed {s}: {'yes' if rising[s, hi] else 'no'}" for s in inverted)
+        out.append(f"| k = {lo:g} - {hi:g} | {d.size} | {d.mean():+.3f} | {se:.3f} | "
+                   f"{d.mean() / se:+.1f} | {int((d > 0).sum())} of {d.size} | "
+                   f"{climb or '-'} |")
+    return out
 
 
 def main(argv=None) -> dict:
@@ -110,5 +162,21 @@ def main(argv=None) -> dict:
     return report
 
 
+def combine(paths: list[str]) -> str:
+    """The ordering summary over the rows of the reports at ``paths``, per settings."""
+    reports = [json.loads(Path(p).read_text()) for p in paths]
+    rows = [r for rep in reports for r in rep["rows"]]
+    keys = [(r["settings"], r["seed"], r["persistence"]) for r in rows]
+    if len(set(keys)) != len(keys):
+        raise SystemExit("error: --combine: the reports share a (settings, seed, k) run")
+    out = [f"Combined: {', '.join(rep['command'] for rep in reports)}", ""]
+    for name in dict.fromkeys(r["settings"] for r in rows):
+        out += [*ordering(rows, name), ""]
+    return "\n".join(out)
+
+
 if __name__ == "__main__":
-    cli(main, markdown)
+    if len(sys.argv) > 2 and sys.argv[1] == "--combine":
+        print(combine(sys.argv[2:]))
+    else:
+        cli(main, markdown)
