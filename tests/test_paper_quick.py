@@ -35,6 +35,17 @@ def test_paper_quick_subset(tmp_path):
     assert "did not settle" not in report
     data["studies"]["persistence"][0]["rows"][0]["consolidation_settled"] = False
     assert "k0: **the consolidation did not settle**" in render(data)
+    # the persistence check in words: an inversion is named with both values, and a
+    # single-tessellation run says what one tessellation can tell
+    p = {s["label"]: s for s in data["studies"]["persistence"]}
+    ordered = data["checks"]["persistence"]["strength_falls_with_k"]
+    assert ("The strength falls as k rises at every normal stress." in report) == ordered
+    p["k0.5"]["table"]["peak_mean"][0] = 1.5 * p["k0"]["table"]["peak_mean"][0]
+    text = render(data)
+    k0, k05 = p["k0"]["table"]["peak_mean"][0], p["k0.5"]["table"]["peak_mean"][0]
+    assert (f"at 0.60 MPa k0.5 carries {k05 * 1e-6:.3f} MPa, more than k0"
+            f" ({k0 * 1e-6:.3f} MPa)") in text
+    assert "This run used one Voronoi tessellation" in text
 
 
 def test_paper_quick_traction(tmp_path):
@@ -68,6 +79,13 @@ def test_paper_quick_seeds(tmp_path):
     assert set(each) == {"1", "2"} and all(len(v) == 2 for v in each.values())
     report = (tmp_path / "report.md").read_text()
     assert "--seeds 2" in report and "mean ± standard deviation over 2 Voronoi seeds" in report
+    # a tessellation that is not ordered on its own is named in the report
+    for seed, flags in each.items():
+        stresses = [f"{sn * 1e-6:.2f}" for sn, ok in
+                    zip(r["studies"]["persistence"][0]["table"]["normal_stress"], flags,
+                        strict=True) if not ok]
+        assert (f"seed {seed} at {', '.join(stresses)} MPa" in report) == bool(stresses)
+    assert "This run used one Voronoi tessellation" not in report
 
 
 def test_paper_seeds_input_error(tmp_path):

@@ -580,4 +580,39 @@ def report(results: dict) -> str:
                     )
         if name in ck:
             lines += ["", "dfem's checks: `" + json.dumps(ck[name], default=float) + "`"]
+        if name == "persistence":
+            lines += _k_order_text(study, n_seeds, ck.get(name, {}))
     return "\n".join(lines) + "\n"
+
+
+def _k_order_text(study: list[dict], n_seeds: int, check: dict) -> list[str]:
+    """The persistence check in words: at which normal stresses a higher k carries more
+    than a lower one, with the two values, what a single tessellation can tell, and (with
+    several) which tessellations are not ordered on their own."""
+    order = sorted(study, key=lambda s: float(s["label"][1:]))
+    sn = order[0]["table"]["normal_stress"]
+    bad = []
+    for j, stress in enumerate(sn):
+        for lo, hi in zip(order[:-1], order[1:], strict=True):
+            a, b = lo["table"]["peak_mean"][j], hi["table"]["peak_mean"][j]
+            if b > a:
+                bad.append(f"at {stress * 1e-6:.2f} MPa {hi['label']} carries {b * 1e-6:.3f}"
+                           f" MPa, more than {lo['label']} ({a * 1e-6:.3f} MPa)")
+    each = [f"seed {seed} at " + ", ".join(f"{x * 1e-6:.2f}" for x, ok
+                                         in zip(sn, flags, strict=True) if not ok) + " MPa"
+            for seed, flags in check.get("strength_falls_with_k_each_seed", {}).items()
+            if not all(flags)]
+    alone = (f" On its own, not every tessellation is ordered: {'; '.join(each)}."
+             if each else "")
+    if not bad:
+        return ["", "The strength falls as k rises at every normal stress"
+                + (" (the means over the tessellations)." if n_seeds > 1 else ".") + alone]
+    what = "the means over the tessellations" if n_seeds > 1 else "this tessellation"
+    out = ["", f"The strength does not fall with k everywhere on {what}: "
+           + "; ".join(bad) + "." + alone]
+    if n_seeds == 1:
+        out[-1] += (" This run used one Voronoi tessellation, and a gap between two k that"
+                    " is smaller than the spread between tessellations can invert on one of"
+                    " them: `dfem paper --seeds N --only persistence` gives the mean over N"
+                    " (docs/labtests.md, \"The persistence order over tessellations\").")
+    return out
