@@ -88,6 +88,11 @@ def _parser() -> argparse.ArgumentParser:
         help="run on a dask distributed scheduler, e.g. tcp://127.0.0.1:8786",
     )
     e.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    cm = sub.add_parser("compare", help="two envelopes compared seed by seed (paired)")
+    cm.add_argument("a", metavar="A", help="a dfem envelope output folder or its envelope.csv")
+    cm.add_argument("b", metavar="B", help="the same for the other scene")
+    cm.add_argument("--json", default=None, metavar="PATH",
+                    help="also write the comparison as JSON to PATH")
     c = sub.add_parser("calibrate", help="back-calculate a parameter to a target UCS")
     c.add_argument("scene")
     c.add_argument("-o", "--out", required=True)
@@ -209,6 +214,17 @@ def _envelope(args) -> int:
     return 0
 
 
+def _compare(args) -> int:
+    from dfem.io.results import write_json
+    from dfem.labtests.compare import compare, table
+
+    result = compare(args.a, args.b)
+    if args.json:
+        write_json(args.json, result)
+    print(table(result))
+    return 0
+
+
 def _calibrate(args) -> int:
     from dfem.labtests.calibrate import calibrate
     from dfem.scene import load_scene
@@ -264,6 +280,8 @@ def main(argv: list[str] | None = None) -> int:
                         args.resume)
         if args.command == "envelope":
             return _envelope(args)
+        if args.command == "compare":
+            return _compare(args)
         if args.command == "calibrate":
             return _calibrate(args)
         if args.command == "paper":
