@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from dfem.errors import DfemInputError
 
@@ -220,7 +221,13 @@ def _compare(args) -> int:
 
     result = compare(args.a, args.b)
     if args.json:
-        write_json(args.json, result)
+        if Path(args.json).is_dir():
+            raise DfemInputError("--json", args.json, "a file path (this is a folder)")
+        try:
+            write_json(args.json, result)
+        except OSError as exc:
+            raise DfemInputError("--json", args.json,
+                                 f"a file path that can be written ({exc.strerror})") from None
     print(table(result))
     return 0
 

@@ -81,3 +81,15 @@ def test_input_errors_name_the_argument(tmp_path, capsys, case):
     assert main(["compare", str(good), str(other)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("error: B = ")
+
+
+def test_json_path_errors_name_the_option(tmp_path, capsys):
+    pa = _csv(tmp_path / "a.csv", [(1e6, 1, 2e6)])
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    # a folder, and a path under a file (its parent cannot be made)
+    for bad in (tmp_path, blocker / "c.json"):
+        assert main(["compare", str(pa), str(pa), "--json", str(bad)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("error: --json = ")
+    assert blocker.read_text() == "x"
