@@ -84,17 +84,19 @@ def markdown(report: dict) -> str:
                    f"{'yes' if r['peak_reached'] else 'no'} | {taus} | {r['cycles']} | "
                    f"{r['loop_time_s']:.0f} |")
     for name in dict.fromkeys(r["settings"] for r in report["rows"]):
-        summary = ordering(report["rows"], name)
+        summary = ordering(report["rows"], name, report["read_at_m"])
         out += ["", *summary] if summary else []
     return "\n".join(out)
 
 
-def ordering(rows: list[dict], settings: str) -> list[str]:
+def ordering(rows: list[dict], settings: str, read_at=()) -> list[str]:
     """With two or more seeds: per k the mean and standard deviation of the peak over the
     seeds, and for each pair of neighbouring k the mean over the seeds of the paired
     difference (lower k minus higher k, the same tessellation in both), its standard
     error (standard deviation / sqrt(seeds)) and on how many seeds the lower k is the
-    stronger. Seeds without a run of both k are left out of that pair."""
+    stronger. Seeds without a run of both k are left out of that pair. With ``read_at``
+    (the report's shear displacements) the same paired differences of the shear stress at
+    each of them: mean ± standard error [MPa] (seeds with the lower k stronger)."""
     peak = {(r["seed"], r["persistence"]): r["peak_shear_stress"] / 1e6 for r in rows
             if r["settings"] == settings}
     rising = {(r["seed"], r["persistence"]): not r["peak_reached"] for r in rows
@@ -126,6 +128,23 @@ def ordering(rows: list[dict], settings: str) -> list[str]:
         out.append(f"| k = {lo:g} - {hi:g} | {d.size} | {d.mean():+.3f} | {se:.3f} | "
                    f"{d.mean() / se:+.1f} | {int((d > 0).sum())} of {d.size} | "
                    f"{climb or '-'} |")
+    if read_at:
+        # the same pairs on the shear stress at fixed shear displacements: the order the
+        # test would give if it stopped there (max_shear_displacement) instead of at 2 mm
+        tau = {(r["seed"], r["persistence"]): r["shear_stress_at"] for r in rows
+               if r["settings"] == settings}
+        out += ["", "| pair | " + " | ".join(f"at {1e3 * x:g} mm" for x in read_at) + " |",
+                "|---|" + "---|" * len(read_at)]
+        for lo, hi in zip(ks[:-1], ks[1:], strict=True):
+            both = [s for s in seeds if (s, lo) in tau and (s, hi) in tau]
+            if len(both) < 2:
+                continue
+            cells = []
+            for i in range(len(read_at)):
+                d = np.array([tau[s, lo][i] - tau[s, hi][i] for s in both]) / 1e6
+                cells.append(f"{d.mean():+.3f} ± {d.std(ddof=1) / np.sqrt(d.size):.3f}"
+                             f" ({int((d > 0).sum())} of {d.size})")
+            out.append(f"| k = {lo:g} - {hi:g} | " + " | ".join(cells) + " |")
     return out
 
 
@@ -169,9 +188,13 @@ def combine(paths: list[str]) -> str:
     keys = [(r["settings"], r["seed"], r["persistence"]) for r in rows]
     if len(set(keys)) != len(keys):
         raise SystemExit("error: --combine: the reports share a (settings, seed, k) run")
+    read_at = reports[0]["read_at_m"]
+    if any(rep["read_at_m"] != read_at for rep in reports):
+        raise SystemExit("error: --combine: the reports read the shear stress at different"
+                         " displacements")
     out = [f"Combined: {', '.join(rep['command'] for rep in reports)}", ""]
     for name in dict.fromkeys(r["settings"] for r in rows):
-        out += [*ordering(rows, name), ""]
+        out += [*ordering(rows, name, read_at), ""]
     return "\n".join(out)
 
 
