@@ -260,6 +260,9 @@ def main(argv=None) -> int:
     ap.add_argument("--refchecks", default="timestep",
                     help=f"comma list of reference checks run by --only refcheck, of "
                          f"{', '.join(REF_CHECKS)}")
+    ap.add_argument("--knob-reference", default=None, choices=sorted(REF_CHECKS),
+                    help="render the knob tables against this reference check instead of"
+                         " the 0.01 m/s reference (REF)")
     ap.add_argument("--no-reference", action="store_true",
                     help="do not run the 0.01 m/s reference (REF) where it is not cached")
     a = ap.parse_args(argv)
@@ -302,7 +305,7 @@ def main(argv=None) -> int:
                     "loading_velocity": r.get("loading_velocity")}
             results.write_text(json.dumps(cache, indent=1) + "\n")
             print(f"  {min(i + step, len(todo))}/{len(todo)} done", flush=True)
-    tables_md.write_text(tables(cache, a.seeds, kcases))
+    tables_md.write_text(tables(cache, a.seeds, kcases, a.knob_reference))
     figure(cache, a.seeds, Path(a.figure), kcases)
     print(tables_md.read_text())
     return 0
@@ -369,7 +372,9 @@ def _knob_seeds(cache, case, seeds) -> int:
     return min(seeds, max(ks)) if ks else seeds
 
 
-def tables(cache, seeds, knob_cases=KNOB_CASES) -> str:
+def tables(cache, seeds, knob_cases=KNOB_CASES, knob_ref: str | None = None) -> str:
+    """The markdown tables of the cache. ``knob_ref`` (a name of REF_CHECKS): the knob
+    tables' errors against that reference check run as the reference, instead of REF."""
     out = ["# Speed against error (benchmarks/speed_error.py)", "",
            "Error = |peak / reference peak - 1| per Voronoi seed, mean (max) over the seeds; "
            "bias = the mean of the signed per-seed errors; "
@@ -477,18 +482,24 @@ def tables(cache, seeds, knob_cases=KNOB_CASES) -> str:
                 "| case | reference check | error mean (max) | bias (standard error) | "
                 "per seed [%] | seeds |",
                 "|---|---|---|---|---|---|", *vs]
+    kref = ("reference", "reference") if knob_ref is None else \
+        (REF_CHECK_KNOB, REF_CHECKS[knob_ref][0])
     for case in knob_cases:
         out += ["", f"## Knobs, one at a time: {case}", "",
+                *([] if knob_ref is None else
+                  [f"Errors against the reference check {REF_CHECKS[knob_ref][0]!r} "
+                   "(the same seed's peak).", ""]),
                 "| knob | setting | peak [MPa] | error mean (max) | time / CPU [s] | cycles |",
                 "|---|---|---|---|---|---|"]
-        d = _stats(cache, case, "default", "default", _knob_seeds(cache, case, seeds))
+        d = _stats(cache, case, "default", "default", _knob_seeds(cache, case, seeds),
+                   ref=kref)
         if d:
             out.append(f"| (template default) | - | {d['peak'] * 1e-6:.3f} | "
                        f"{100 * d['error']:.2f} % ({100 * d['max_error']:.2f} %) | "
                        f"{d['time']:.1f} / {d['cpu']:.1f} | {d['cycles']:.0f} |")
         for knob, (_, values) in KNOBS.items():
             for v in values:
-                st = _stats(cache, case, knob, f"{v}", seeds)
+                st = _stats(cache, case, knob, f"{v}", seeds, ref=kref)
                 if st:
                     out.append(f"| {knob} | {v} | {st['peak'] * 1e-6:.3f} | "
                                f"{100 * st['error']:.2f} % ({100 * st['max_error']:.2f} %) | "
