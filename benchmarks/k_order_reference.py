@@ -41,6 +41,7 @@ sys.path.insert(0, str(ROOT))
 
 from _report import cli, header, save  # noqa: E402
 
+from dfem.labtests.compare import paired  # noqa: E402
 from dfem.labtests.paper import SERIES_30  # noqa: E402
 from dfem.labtests.sweep import run_tasks, task  # noqa: E402
 from dfem.scene import load_scene  # noqa: E402
@@ -119,14 +120,14 @@ def ordering(rows: list[dict], settings: str, read_at=()) -> list[str]:
             "|---|---:|---:|---:|---:|---:|---|"]
     for lo, hi in zip(ks[:-1], ks[1:], strict=True):
         both = [s for s in seeds if (s, lo) in peak and (s, hi) in peak]
-        d = np.array([peak[s, lo] - peak[s, hi] for s in both])
-        if d.size < 2:
+        if len(both) < 2:
             continue
-        se = d.std(ddof=1) / np.sqrt(d.size)
-        inverted = [s for s, x in zip(both, d, strict=True) if x <= 0]
+        st = paired([peak[s, lo] for s in both], [peak[s, hi] for s in both])
+        m, se = st["difference_mean"], st["difference_standard_error"]
+        inverted = [s for s in both if peak[s, lo] - peak[s, hi] <= 0]
         climb = ", ".join(f"seed {s}: {'yes' if rising[s, hi] else 'no'}" for s in inverted)
-        out.append(f"| k = {lo:g} - {hi:g} | {d.size} | {d.mean():+.3f} | {se:.3f} | "
-                   f"{d.mean() / se:+.1f} | {int((d > 0).sum())} of {d.size} | "
+        out.append(f"| k = {lo:g} - {hi:g} | {len(both)} | {m:+.3f} | {se:.3f} | "
+                   f"{m / se:+.1f} | {st['a_larger']} of {len(both)} | "
                    f"{climb or '-'} |")
     if read_at:
         # the same pairs on the shear stress at fixed shear displacements: the order the
@@ -141,9 +142,11 @@ def ordering(rows: list[dict], settings: str, read_at=()) -> list[str]:
                 continue
             cells = []
             for i in range(len(read_at)):
-                d = np.array([tau[s, lo][i] - tau[s, hi][i] for s in both]) / 1e6
-                cells.append(f"{d.mean():+.3f} ± {d.std(ddof=1) / np.sqrt(d.size):.3f}"
-                             f" ({int((d > 0).sum())} of {d.size})")
+                st = paired([tau[s, lo][i] / 1e6 for s in both],
+                            [tau[s, hi][i] / 1e6 for s in both])
+                cells.append(f"{st['difference_mean']:+.3f} ± "
+                             f"{st['difference_standard_error']:.3f}"
+                             f" ({st['a_larger']} of {len(both)})")
             out.append(f"| k = {lo:g} - {hi:g} | " + " | ".join(cells) + " |")
     return out
 

@@ -332,7 +332,6 @@ class FrameWriter:
         self.write_seconds += _time.perf_counter() - t0
 
 
-
 #: the name ``dfem.run`` looks for
 RunFrames = FrameWriter
 

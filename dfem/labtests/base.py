@@ -467,6 +467,11 @@ def peak_index(values: np.ndarray) -> int:
     return int(np.argmax(values)) if len(values) else 0
 
 
+def flaw_failed(row: dict) -> bool:
+    """Whether a history row counts a failed flaw (in tension or in shear)."""
+    return row["cracks_tension"] + row["cracks_shear"] > 0
+
+
 def post_peak_stop(column: str, fraction: float, *, after_failure: bool = False) -> Callable:
     """Stop rule: the last row's ``column`` fell below ``fraction`` x its peak, after it;
     with ``after_failure`` only once a flaw has failed (the Brazilian: before the first
@@ -475,8 +480,7 @@ def post_peak_stop(column: str, fraction: float, *, after_failure: bool = False)
     a UCS specimen whose peak is a joint sliding has no failed flaw at all)."""
 
     def stop(rows):
-        last = rows[-1]
-        if after_failure and last["cracks_tension"] + last["cracks_shear"] == 0:
+        if after_failure and not flaw_failed(rows[-1]):
             return False
         s = np.array([r[column] for r in rows])
         ip = peak_index(s)

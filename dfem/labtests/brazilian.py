@@ -19,6 +19,7 @@ from dfem.labtests.base import (
     LabTest,
     build_common,
     common_row,
+    flaw_failed,
     history_columns,
     peak_index,
     platen_contacts,
@@ -103,7 +104,7 @@ def build(scene: Scene) -> LabTest:
     def result(rows):
         P = np.array([r["load"] for r in rows])
         ip = peak_index(P)
-        cracked = [r["cracks_tension"] + r["cracks_shear"] > 0 for r in rows]
+        cracked = [flaw_failed(r) for r in rows]
         warn = jam_warning(P, np.array([r["diametral_strain"] for r in rows]), cracked, ip,
                            D, thick)
         return {

@@ -55,6 +55,18 @@ def read_peaks(path: str | Path, name: str = "A") -> dict[tuple[float, int], flo
     return out
 
 
+def paired(va, vb) -> dict:
+    """Paired statistics of two samples on the same seeds (``va[i]`` and ``vb[i]`` share
+    seed i): the mean difference A - B, its standard error (standard deviation of the
+    differences / sqrt(n); None for one pair) and on how many pairs A is the larger."""
+    d = np.asarray(va, float) - np.asarray(vb, float)
+    n = len(d)
+    return {"difference_mean": float(d.mean()),
+            "difference_standard_error": float(d.std(ddof=1) / math.sqrt(n)) if n > 1
+            else None,
+            "a_larger": int((d > 0).sum())}
+
+
 def compare(a: str | Path, b: str | Path) -> dict:
     """Per normal stress, envelope ``a`` against ``b`` on the seeds run in both."""
     pa, pb = read_peaks(a, "A"), read_peaks(b, "B")
@@ -68,15 +80,12 @@ def compare(a: str | Path, b: str | Path) -> dict:
         seeds = [seed for s, seed in shared if s == sn]
         va = np.array([pa[sn, s] for s in seeds])
         vb = np.array([pb[sn, s] for s in seeds])
-        d = va - vb
         n = len(seeds)
-        se = float(d.std(ddof=1) / math.sqrt(n)) if n > 1 else None
         rows.append({
             "normal_stress": sn, "seeds": seeds,
             "a_mean": float(va.mean()), "a_std": float(va.std(ddof=1)) if n > 1 else None,
             "b_mean": float(vb.mean()), "b_std": float(vb.std(ddof=1)) if n > 1 else None,
-            "difference_mean": float(d.mean()), "difference_standard_error": se,
-            "a_larger": int((d > 0).sum()),
+            **paired(va, vb),
         })
     return {"a": str(a), "b": str(b), "rows": rows}
 
