@@ -4,7 +4,7 @@
 that need them.
 """
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 from dfem.errors import DfemInputError  # noqa: E402
 

@@ -204,10 +204,12 @@ def _envelope(args) -> int:
     sn = parse_stresses(args.normal_stress)
     res = envelope(scene, sn, args.out, seeds=args.seeds, workers=args.workers, dask=args.dask,
                    reuse=args.reuse)
-    print("normal stress [MPa]  peak shear stress [MPa] (mean +- std over seeds)")
+    print("normal stress [MPa]  peak shear stress [MPa] (mean +- std over seeds)  runs with a peak")
     m = res["mean"]
-    for s, p, d in zip(m["normal_stress"], m["peak_mean"], m["peak_std"], strict=True):
-        print(f"  {s * 1e-6:8.3f}  {p * 1e-6:8.4f} +- {d * 1e-6:.4f}")
+    for s, p, d, n, k in zip(m["normal_stress"], m["peak_mean"], m["peak_std"], m["runs"],
+                             m["peaked"], strict=True):
+        flag = "" if k == n else "  * no peak in some: their maximum is not a strength"
+        print(f"  {s * 1e-6:8.3f}  {p * 1e-6:8.4f} +- {d * 1e-6:.4f}  {k} of {n}{flag}")
     reused = sum(bool(r.get("reused")) for r in res["rows"])
     if reused:
         print(f"  {reused} of {len(res['rows'])} runs read back from {args.out} (--reuse)")

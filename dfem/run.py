@@ -192,8 +192,21 @@ def summary_text(res: dict) -> str:
         ],
     }.get(res["test"], [])
     for k, label, f, unit in keys:
-        if k in res:
+        if res.get(k) is not None:
             lines.append(f"  {label:24s} {res[k] * f:10.4g} {unit}")
+    if res["test"] == "direct_shear" and "peak_confirmed_by" in res:
+        if res["peak_reached"]:
+            how = ("a post-peak drop" if res["peak_confirmed_by"] == "drop"
+                   else "a residual plateau")
+            lines.append(f"  peak confirmed by {how} at"
+                         f" {res['shear_displacement_at_confirmation'] * 1e3:.3g} mm")
+        else:
+            lines.append(f"  NO PEAK: no lasting drop or plateau up to max_shear_displacement"
+                         f" {res['max_shear_displacement'] * 1e3:g} mm; the peak above is"
+                         " only the maximum so far, not a strength")
+        if res.get("first_peak_shear_stress") is not None:
+            lines.append(f"  first peak               {res['first_peak_shear_stress'] * 1e-6:10.4g}"
+                         f" MPa at {res['shear_displacement_at_first_peak'] * 1e3:.3g} mm")
     c = res.get("cracks", {})
     lines.append(
         f"  cracks: {c.get('tension', 0)} tension, {c.get('shear', 0)} shear;"

@@ -163,7 +163,12 @@ class TestSpec(_Strict):
     shear_velocity_exponent: (
         Annotated[float, Field(gt=0.0, le=2.0, allow_inf_nan=False)] | None
     ) = None
-    max_shear_displacement: Pos = 2.0e-3  #: [m]
+    #: direct shear [m]: the run stops here if no peak (dfem.labtests.peak) stopped it
+    #: before; None = 10 % of the specimen width
+    max_shear_displacement: Pos | None = None
+    #: direct shear [m]: a residual plateau is the shear stress staying within 2 % of its
+    #: maximum over this much shear displacement; it confirms a peak as a post-peak drop does
+    plateau_length: Pos = 1.0e-3
     shear_plane_y: Real | None = None  #: [m]; default mid-height
     #: direct shear: "platen" = a rigid top platen servo-held at normal_stress, kept from
     #: rotating; "tilting_platen" = the same platen free to rotate (a seated platen: the
@@ -178,7 +183,10 @@ class TestSpec(_Strict):
     #: ucs / brazilian: friction of the platen contacts [deg]; 0 = smooth platens (ends free
     #: to expand, as a velocity applied to the end gridpoints in UDEC)
     platen_friction_angle: Annotated[float, Field(ge=0.0, lt=90.0)] = 0.0
-    stop_post_peak: Annotated[float, Field(gt=0.0, lt=1.0)] = 0.7
+    #: stop once the stress has stayed below this fraction of its peak (direct shear: for
+    #: a tenth of plateau_length); None = 0.95 for direct_shear (a 5 % drop confirms the
+    #: peak), 0.7 for ucs and brazilian
+    stop_post_peak: Annotated[float, Field(gt=0.0, lt=1.0)] | None = None
 
     @model_validator(mode="after")
     def _velocity_scaling(self):

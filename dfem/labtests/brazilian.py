@@ -26,6 +26,7 @@ from dfem.labtests.base import (
     post_peak_stop,
     rect,
 )
+from dfem.labtests.peak import stop_fraction
 from dfem.scene import Scene
 
 MAX_DIAMETRAL_STRAIN = 0.10  #: safety stop [-], far past the peak of a rock-like disc
@@ -97,7 +98,7 @@ def build(scene: Scene) -> LabTest:
         )
         return row
 
-    frac = scene.test.stop_post_peak
+    frac = stop_fraction(scene.test)
 
     stop = post_peak_stop("load", frac, after_failure=True)
 

@@ -33,8 +33,10 @@ material's residual friction.
 Measured: shear displacement = displacement of the upper box; shear stress = horizontal
 force on the moving parts (upper walls + platen) / W, and the platen's part of it alone
 (``platen_shear_stress``); normal stress = vertical force on the
-platen / W; normal displacement = platen rise (dilation positive). The run stops at
-``test.max_shear_displacement``.
+platen / W; normal displacement = platen rise (dilation positive). The run stops at the
+row that confirms the peak (a lasting drop below ``test.stop_post_peak`` x the peak, or a
+residual plateau: dfem.labtests.peak), or at ``test.max_shear_displacement`` (default
+10 % of W) if none comes.
 """
 
 from __future__ import annotations
@@ -50,6 +52,7 @@ from dfem.labtests.base import (
     history_columns,
     rect,
 )
+from dfem.labtests.peak import confirmed, read_peak, stop_fraction
 from dfem.scene import Scene
 
 BOX_GAP_FRACTION = 0.10  #: gap between the box halves / specimen height
@@ -59,6 +62,9 @@ PLATEN_CLEARANCE_FRACTION = 0.02  #: platen clearance to each wall / specimen wi
 #: a chunk and (platen) the normal stress is within this fraction of the target
 CONSOLIDATION_TOL = 0.01
 CONSOLIDATION_MAX_STEPS = 200_000
+#: test.max_shear_displacement unset: 10 % of the specimen width, far past where a brittle
+#: specimen peaks, so that a run stops at its confirmed peak, not at an arbitrary length
+MAX_SHEAR_FRACTION = 0.10
 
 
 def shear_velocity(t) -> float:
@@ -87,6 +93,13 @@ def shear_velocity(t) -> float:
     # np.sqrt for 0.5, as before the exponent was a key: the same velocity to the last bit
     f = np.sqrt(t.normal_stress / ref) if p == 0.5 else (t.normal_stress / ref) ** p
     return float(t.shear_velocity * f)
+
+
+def max_shear_displacement(scene) -> float:
+    """``test.max_shear_displacement`` [m] of a direct shear scene, or 10 % of the
+    specimen width when unset (:data:`MAX_SHEAR_FRACTION`)."""
+    d = scene.test.max_shear_displacement
+    return MAX_SHEAR_FRACTION * scene.specimen.width if d is None else float(d)
 
 
 def build(scene: Scene) -> LabTest:
@@ -204,7 +217,13 @@ def build(scene: Scene) -> LabTest:
             return float(t.normal_stress)
         return max(t.normal_stress + kcns * (top_y(st) - ref["y_p0"]), 0.0)
 
-    dmax = t.max_shear_displacement
+    dmax = max_shear_displacement(scene)
+    drop = stop_fraction(t)
+    plateau = t.plateau_length
+    # the curve so far, kept in step with the rows the stop rule sees (a resumed run hands
+    # it the restored rows at once)
+    curve_d: list[float] = []
+    curve_tau: list[float] = []
 
     def prepare(st):
         """Consolidate under the normal stress, then start shearing."""
@@ -274,15 +293,25 @@ def build(scene: Scene) -> LabTest:
         ]
 
     def stop(rows):
-        return rows[-1]["shear_displacement"] >= dmax
+        """At the row that confirms the peak (a lasting post-peak drop or a residual
+        plateau, dfem.labtests.peak), or at the maximum shear displacement."""
+        for r in rows[len(curve_d):]:
+            curve_d.append(r["shear_displacement"])
+            curve_tau.append(r["shear_stress"])
+        if curve_d[-1] >= dmax:
+            return True
+        return confirmed(np.asarray(curve_d), np.asarray(curve_tau), len(curve_d) - 1, drop,
+                         plateau_length=plateau) is not None
 
     def result(rows):
         d = np.array([r["shear_displacement"] for r in rows])
         tau = np.array([r["shear_stress"] for r in rows])
         dil = np.array([r["normal_displacement"] for r in rows])
         sn = np.array([r["normal_stress"] for r in rows])
-        ip = int(np.argmax(tau))
+        pk = read_peak(d, tau, drop, plateau_length=plateau)
+        ip = pk.index
         last = d >= 0.9 * d[-1]
+        fi = pk.first_index
         return {
             "normal_stress": float(t.normal_stress),
             "normal_stress_measured_at_peak": float(sn[ip]),
@@ -290,9 +319,23 @@ def build(scene: Scene) -> LabTest:
             "shear_displacement_at_peak": float(d[ip]),
             "residual_shear_stress": float(tau[last].mean()),
             "dilation_at_peak": float(dil[ip]),
-            # False when the shear stress was still at its maximum in the last 5 % of the
-            # run (a hardening curve): the "peak" is then the stress at the end
-            "peak_reached": bool(d[ip] < 0.95 * d[-1]),
+            # by dfem.labtests.peak: a lasting post-peak drop of 1 - stop_post_peak or a
+            # residual plateau confirmed the peak; False: the curve was still rising (or
+            # wandering) at max_shear_displacement, and peak_shear_stress is only its
+            # maximum up to where the run was told to stop
+            "peak_reached": bool(pk.reached),
+            "peak_confirmed_by": pk.by,
+            "shear_displacement_at_confirmation": (
+                None if pk.confirmed_index is None else float(d[pk.confirmed_index])),
+            # the first local maximum the curve then fell from (a rock bridge failing)
+            "first_peak_shear_stress": None if fi is None else float(tau[fi]),
+            "shear_displacement_at_first_peak": None if fi is None else float(d[fi]),
+            "residual_plateau_shear_stress": (
+                None if pk.plateau is None
+                else float(tau[pk.plateau[0]: pk.plateau[1] + 1].mean())),
+            "stop_reason": ("max_shear_displacement" if pk.by is None
+                            else "post_peak_drop" if pk.by == "drop" else "residual_plateau"),
+            "max_shear_displacement": float(dmax),
             "normal_stiffness": None if kcns is None else float(kcns),
             # False when the consolidation reached its step cap unsettled (a warning says so)
             "consolidation_settled": bool(ref.get("consolidation_settled", True)),

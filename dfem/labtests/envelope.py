@@ -161,13 +161,18 @@ def write_csv(path: Path, rows: list[dict]) -> None:
 def summarise(rows: list[dict]) -> dict:
     """Mean and standard deviation of the peak over seeds, per normal stress."""
     sn = sorted({r["normal_stress"] for r in rows})
-    mean, std, n = [], [], []
+    mean, std, n, peaked = [], [], [], []
     for s in sn:
-        p = np.array([r["peak_shear_stress"] for r in rows if r["normal_stress"] == s])
+        at = [r for r in rows if r["normal_stress"] == s]
+        p = np.array([r["peak_shear_stress"] for r in at])
         mean.append(float(p.mean()))
         std.append(float(p.std(ddof=1)) if len(p) > 1 else 0.0)
         n.append(len(p))
-    return {"normal_stress": sn, "peak_mean": mean, "peak_std": std, "runs": n}
+        # the runs whose peak a drop or a plateau confirmed (dfem.labtests.peak); the others'
+        # value is their maximum up to max_shear_displacement
+        peaked.append(sum(bool(r.get("peak_reached", True)) for r in at))
+    return {"normal_stress": sn, "peak_mean": mean, "peak_std": std, "runs": n,
+            "peaked": peaked}
 
 
 def plot(scene: Scene, table: dict, path: Path, *, title: str | None = None) -> None:

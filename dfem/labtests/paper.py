@@ -43,8 +43,9 @@ import numpy as np
 
 from dfem.errors import DfemInputError
 from dfem.labtests.calibrate import calibrate
+from dfem.labtests.direct_shear import max_shear_displacement
 from dfem.labtests.envelope import check_seeds, envelope_finish, envelope_tasks
-from dfem.scene import load_scene
+from dfem.scene import load_scene, scene_from_dict
 
 PAPER = {
     "ucs": "Figure 8: at cohesion of 1.2 MPa the unconfined compressive strength was"
@@ -251,7 +252,7 @@ def _cost(t: dict) -> float:
     from dfem.scene import apply_overrides
 
     d = apply_overrides(t["scene"], t["sets"])
-    return d["test"]["max_shear_displacement"] / d["mesh"]["zone_size"] ** 3
+    return max_shear_displacement(scene_from_dict(d)) / d["mesh"]["zone_size"] ** 3
 
 
 def _run_all(pending, workers, progress, side_job=None):
@@ -302,10 +303,33 @@ def _peaks(study) -> dict:
     return {s["label"]: np.array(s["table"]["peak_mean"]) for s in study}
 
 
+DS_STUDIES = ("open_joints", "closed_joints", "persistence", "tensile_strength", "block_size")
+
+
+def peak_count(studies: dict) -> dict:
+    """How many of the direct shear entries (runs; a series that repeats another's scene,
+    ``same_runs_as``, counted once) reached a peak by dfem.labtests.peak, per study and in
+    all."""
+    out: dict = {"entries": 0, "peaked": 0, "by_study": {}}
+    for name in DS_STUDIES:
+        rows = [r for s in studies.get(name, []) if not s.get("same_runs_as")
+                for r in s["rows"]]
+        if not rows:
+            continue
+        n, m = len(rows), sum(bool(r.get("peak_reached", True)) for r in rows)
+        out["by_study"][name] = {"entries": n, "peaked": m}
+        out["entries"] += n
+        out["peaked"] += m
+    return out
+
+
 def checks(results: dict) -> dict:
     """dfem's own measured statements about each study (numbers, no verdict tuning)."""
     st = results["studies"]
     c: dict = {}
+    pc = peak_count(st)
+    if pc["entries"]:
+        c["peaks"] = pc
     if "ucs" in st:
         u = st["ucs"]
         c["ucs"] = {
@@ -399,7 +423,7 @@ def settings() -> dict:
         "direct_shear_velocity": ds.test.shear_velocity,
         "direct_shear_velocity_reference_stress": ds.test.shear_velocity_reference_stress,
         "direct_shear_velocity_exponent": ds.test.shear_velocity_exponent,
-        "direct_shear_max_shear_displacement": ds.test.max_shear_displacement,
+        "direct_shear_max_shear_displacement": max_shear_displacement(ds),
         "ucs_zone_size": ucs.mesh.zone_size,
         "ucs_platen_velocity": ucs.test.platen_velocity,
         "ucs_approach_velocity": ucs.test.approach_velocity,
@@ -526,7 +550,18 @@ def report(results: dict) -> str:
                    " (docs/verification.md, UCS of a broken Voronoi assembly)."
                    if ev else ""),
             ]
-    for name in ("open_joints", "closed_joints", "persistence", "tensile_strength", "block_size"):
+    if "peaks" in ck:
+        pc = ck["peaks"]
+        lines += [
+            "",
+            f"**{pc['peaked']} of the {pc['entries']} direct shear runs reach a peak**"
+            " (a lasting post-peak drop of 5 % or a residual plateau within 2 % over 1 mm,"
+            " docs/labtests.md \"The peak\"). In the tables a value marked * is from a run"
+            " (or, with several seeds, a mean that includes a run) with no peak: its maximum"
+            " up to `max_shear_displacement`, not a strength; the runs are listed under"
+            " each table.",
+        ]
+    for name in DS_STUDIES:
         if name not in st:
             continue
         study = st[name]
@@ -545,10 +580,13 @@ def report(results: dict) -> str:
         lines.append("|---|" + "---|" * len(sn))
         for s in study:
             t = s["table"]
+            nopeak = {r["normal_stress"] for r in s["rows"] if not r.get("peak_reached", True)}
             lines.append(
                 f"| {s['label']} | "
                 + " | ".join(f"{p * 1e-6:.3f}" + (f" ± {d * 1e-6:.3f}" if many else "")
-                             for p, d in zip(t["peak_mean"], t["peak_std"], strict=True))
+                             + ("*" if x in nopeak else "")
+                             for x, p, d in zip(t["normal_stress"], t["peak_mean"],
+                                                t["peak_std"], strict=True))
                 + " |"
             )
         lines.append("")
@@ -564,8 +602,8 @@ def report(results: dict) -> str:
                 lines.append(f"{s['label']}: the same scene as `{rel}`, run once.")
             # the entries whose result carries a caveat, by the row flag that marks it
             for flag, what in (
-                ("peak_reached", "still hardening at the end of the run (the maximum at"
-                                 " `max_shear_displacement` is reported)"),
+                ("peak_reached", "no peak (no lasting drop or residual plateau up to"
+                                 " `max_shear_displacement`; its maximum is reported)"),
                 ("consolidation_settled", "**the consolidation did not settle** (its step"
                                           " cap was reached; the run's result.json has the"
                                           " warning)"),

@@ -32,6 +32,7 @@ from dfem.labtests.base import (
     rect,
     secant_modulus,
 )
+from dfem.labtests.peak import stop_fraction
 from dfem.scene import Scene
 
 #: safety stop [-]: with Table 1's joint stiffness (40 GPa/m on 7 mm blocks) the specimen's
@@ -81,7 +82,7 @@ def build(scene: Scene) -> LabTest:
         )
         return row
 
-    frac = scene.test.stop_post_peak
+    frac = stop_fraction(scene.test)
 
     stop = post_peak_stop("axial_stress", frac)
 
