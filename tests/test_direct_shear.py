@@ -270,3 +270,31 @@ def test_every_outline_side_facing_a_box_wall_has_a_wall_contact(sets):
     # the side faces' outline sides: measured 98 (seed 1) and 96 (seed 3); > 40 makes sure
     # the selection found the faces (a wrong face or gap test would give about 0)
     assert total > 40
+
+
+def test_a_run_stops_at_the_row_that_confirms_its_peak():
+    """No max_shear_displacement: a persistent frictional joint (k = 1, 30 degrees) slides
+    on a plateau at sigma_n tan 30, and the run ends at the row at which the plateau rule
+    confirmed the peak (dfem.labtests.peak), long before the 10 % of the width default."""
+    sn = 0.5e6
+    scene = _persistent_joint_scene(sn, [
+        "tessellation.edge_length=0.012",
+        "mesh.zone_size=0.006",
+        "output.history_every=200",
+    ])
+    assert scene.test.max_shear_displacement is None
+    from dfem.run import build_test, run_test
+
+    lab = build_test(scene)
+    res = run_test(lab, None, progress=False, pictures=False)
+    assert res["peak_reached"] and res["peak_confirmed_by"] == "plateau"
+    assert res["stop_reason"] == "residual_plateau"
+    assert res["max_shear_displacement"] == pytest.approx(0.1 * scene.specimen.width)
+    last = lab.rows[-1]["shear_displacement"]
+    assert res["shear_displacement_at_confirmation"] == last
+    # the plateau needs 1 mm of flat curve after the elastic rise (a few tenths of a mm)
+    assert 1e-3 < last < 2e-3
+    friction = sn * math.tan(math.radians(30.0))
+    # 3 %: the tolerance of the persistent-joint tests above, same scene
+    assert res["peak_shear_stress"] == pytest.approx(friction, rel=0.03)
+    assert res["residual_plateau_shear_stress"] == pytest.approx(friction, rel=0.03)
