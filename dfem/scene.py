@@ -148,6 +148,47 @@ class ContactMaterial(_Strict):
     friction_angle: Annotated[float, Field(ge=0.0, lt=90.0)] = 30.0  #: [deg]
     tensile_strength: NonNeg = 0.0  #: [Pa]
     residual_friction_angle: Annotated[float, Field(ge=0.0, lt=90.0)] | None = None
+    #: "brittle": c = T = 0 at once when a bond fails; "linear": T and c fall linearly to
+    #: zero with the inelastic opening / slip, spending the fracture energies below
+    #: (docs/theory.md, "Displacement softening of the bonds")
+    softening: Literal["brittle", "linear"] = "brittle"
+    fracture_energy_tension: Pos | None = None  #: G_I [J/m^2], softening = "linear"
+    fracture_energy_shear: Pos | None = None  #: G_II [J/m^2], softening = "linear"
+
+
+def check_softening(key: str, m) -> None:
+    """Raise DfemInputError unless the softening keys of contact material ``m`` (a
+    ContactMaterial or ContactLaw) fit together; ``key`` = "materials.<name>".
+
+    softening = "linear" needs both fracture energies > 0, a tensile strength and a
+    cohesion > 0 (the strengths that soften), and the tension cutoff at or before the
+    Coulomb apex (T tan(phi) <= c), so the Coulomb limit c (1 - D) + sn tan(phi) stays >= 0
+    at every admissible tension. With "brittle" the fracture energies must not be set."""
+    import math
+
+    g = {f: getattr(m, f) for f in ("fracture_energy_tension", "fracture_energy_shear")}
+    if m.softening == "brittle":
+        for f, v in g.items():
+            if v is not None:
+                raise DfemInputError(f"{key}.{f}", v, 'acts only with softening = "linear"; '
+                                     'set that too, or remove this key')
+        return
+    if m.softening != "linear":
+        raise DfemInputError(f"{key}.softening", m.softening, 'one of "brittle", "linear"')
+    for f, v in g.items():
+        if v is None or not (math.isfinite(float(v)) and v > 0):
+            raise DfemInputError(f"{key}.{f}", v, 'required > 0 [J/m^2] when softening = '
+                                 '"linear"')
+    for f in ("tensile_strength", "cohesion"):
+        if not getattr(m, f) > 0:
+            raise DfemInputError(f"{key}.{f}", getattr(m, f), 'must be > 0 [Pa] when '
+                                 'softening = "linear" (the strength that softens)')
+    apex = m.cohesion / math.tan(math.radians(m.friction_angle)) if m.friction_angle > 0 \
+        else math.inf
+    if m.tensile_strength > apex * (1 + 1e-12):
+        raise DfemInputError(f"{key}.tensile_strength", m.tensile_strength,
+                             f'must be <= c / tan(phi) = {apex:.6g} Pa (the Coulomb apex) '
+                             'when softening = "linear"')
 
 
 class TestSpec(_Strict):
@@ -309,6 +350,9 @@ class Scene(_Strict):
             )
         if not isinstance(self.materials.get("flaw"), ContactMaterial):
             raise DfemInputError("materials.flaw", None, "the flaw contact law is required")
+        for name, m in self.materials.items():
+            if isinstance(m, ContactMaterial):
+                check_softening(f"materials.{name}", m)
         return self
 
     @property

@@ -139,6 +139,11 @@ class ContactLaw:
     friction_angle : float [deg] in [0, 90)
     tensile_strength : float [Pa] >= 0
     residual_friction_angle : float [deg] in [0, 90) or None (= friction_angle)
+    softening : "brittle" (c = T = 0 at once on failure: :func:`coulomb_update`) or
+        "linear" (T and c fall linearly with the inelastic opening and slip:
+        :func:`dfem.contact.softening.softening_update`)
+    fracture_energy_tension, fracture_energy_shear : float [J/m^2] or None
+        G_I and G_II of the "linear" law (required > 0 there, unset with "brittle").
     name : str, used in error messages (``materials.<name>.<field>``).
     """
 
@@ -149,6 +154,9 @@ class ContactLaw:
     friction_angle: float = 30.0
     tensile_strength: float = 0.0
     residual_friction_angle: float | None = None
+    softening: str = "brittle"
+    fracture_energy_tension: float | None = None
+    fracture_energy_shear: float | None = None
     name: str = "flaw"
 
     def __post_init__(self):
@@ -170,6 +178,12 @@ class ContactLaw:
                 continue
             require(_finite(v) and 0.0 <= v < 90.0, f"{key}.{f}", v,
                     "must lie in [0, 90) degrees")
+        from dfem.scene import check_softening
+
+        check_softening(key, self)
+        if self.softening == "linear":
+            kn, ks = self.stiffness()  # NaN for "auto": checked per contact at build
+            self.check_stiffness(kn, ks)
 
     @classmethod
     def from_scene(cls, material, name: str) -> ContactLaw:
@@ -178,7 +192,9 @@ class ContactLaw:
             lambda k, d=None: getattr(material, k, d))
         kw = {f: get(f) for f in ("normal_stiffness", "shear_stiffness", "stiffness_factor",
                                    "cohesion", "friction_angle", "tensile_strength",
-                                   "residual_friction_angle") if get(f) is not None}
+                                   "residual_friction_angle", "softening",
+                                   "fracture_energy_tension", "fracture_energy_shear")
+              if get(f) is not None}
         return cls(name=name, **kw)
 
     @property
@@ -199,6 +215,36 @@ class ContactLaw:
         ks = self.shear_stiffness
         ks = kn if ks == "auto" else float(ks)
         return kn, ks
+
+    @property
+    def softens(self) -> bool:
+        """True for the "linear" softening law."""
+        return self.softening == "linear"
+
+    def fracture_energies(self) -> tuple[float, float]:
+        """``(G_I, G_II)`` [J/m^2] of the contact buffers (``cp`` columns CP_GI, CP_GII):
+        (0, 0) for the brittle law, the flag the kernel branches on."""
+        if not self.softens:
+            return 0.0, 0.0
+        return float(self.fracture_energy_tension), float(self.fracture_energy_shear)
+
+    def check_stiffness(self, kn: float, ks: float, where: str = "") -> None:
+        """Raise DfemInputError unless the softening branch is longer than the elastic one
+        at stiffnesses ``kn``, ``ks`` [Pa/m]: ``G_I > T^2 / (2 kn)`` and
+        ``G_II > c^2 / (2 ks)``. A smaller G would make the stress-displacement curve snap
+        back (the inelastic displacement to failure shorter than the elastic one at the
+        peak): under a prescribed displacement the bond could not follow it and would fail
+        at once, dissipating the elastic energy at the peak instead of G. NaN stiffnesses
+        ("auto" before the contacts are built) pass."""
+        key = f"materials.{self.name}"
+        for f, s, k, what in (
+                ("fracture_energy_tension", self.tensile_strength, kn, "T^2 / (2 kn)"),
+                ("fracture_energy_shear", self.cohesion, ks, "c^2 / (2 ks)")):
+            g = getattr(self, f)
+            gmin = s * s / (2.0 * k)
+            require(not g <= gmin, f"{key}.{f}", g,
+                    f"must exceed {what} = {gmin:.6g} J/m^2{where} (the elastic energy at the "
+                    "peak): with less the softening branch would snap back")
 
     def params(self, kn: float | None = None, ks: float | None = None) -> tuple:
         """``(kn, ks, c, tan phi, T, tan phi_r)`` for :func:`coulomb_update`."""

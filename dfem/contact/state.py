@@ -209,25 +209,34 @@ class Contacts:
         n = len(groups)
         while n > self.capacity:
             self._grow()
+        soft_k: dict = {}  # softening material -> smallest (kn, ks) of its contacts
         for c, ((node, _b, mat, ap), (side, edge, half, knh, ksh, lw)) in \
                 enumerate(groups.items()):
             law = self.laws[mat]
             p = law.params(knh / half, ksh / half)
+            if law.softens:
+                k0 = soft_k.get(mat, (math.inf, math.inf))
+                soft_k[mat] = (min(k0[0], p[0]), min(k0[1], p[1]))
             bonded = law.has_strength or law.residual_angle != law.friction_angle
             self.ci[c] = (node, edge, mat, -1)
-            self.cp[c] = (*p, ap, lw)  # weight 1/2 (both passes) or 1 (against rigid)
+            # weight 1/2 (both passes) or 1 (against rigid)
+            self.cp[c] = (*p, ap, lw, *law.fracture_energies())
             self.cs[c] = 0.0
             self.cs[c, kc.CS_FTIME] = np.nan
             self.cs[c, kc.CS_UN] = ap
             self.cm[c] = (1 if bonded else 0, MODE_STICK if ap == 0 else MODE_OPEN, FAIL_NONE)
             self.cside[c] = side
+        for mat, (kn, ks) in soft_k.items():
+            # the softest contact needs the largest G (T^2 / (2 kn))
+            self.laws[mat].check_stiffness(kn, ks, f" at its softest contact (kn = {kn:.4g}, "
+                                                   f"ks = {ks:.4g} Pa/m)")
         self.ctr[kc.C_COUNT] = n
 
     # ------------------------------------------------------------------ buffers
     def _alloc(self, cap: int):
         self.ci = np.zeros((cap, 4), np.int64)
-        self.cp = np.zeros((cap, 8))
-        self.cs = np.zeros((cap, 8))
+        self.cp = np.zeros((cap, kc.CP_SIZE))
+        self.cs = np.zeros((cap, kc.CS_SIZE))
         self.cm = np.zeros((cap, 3), np.int8)
         self.cside = np.zeros(cap, np.int8)
         self.cfo = np.zeros((cap, 2))
@@ -379,6 +388,10 @@ class Contacts:
     shear_displacement = property(lambda s: s._v(s.cs, kc.CS_US))
     fail_time = property(lambda s: s._v(s.cs, kc.CS_FTIME))
     length = property(lambda s: s._v(s.cp, kc.CP_LW))
+    #: damage D of the linear softening law (0 for brittle contacts, also failed ones)
+    damage = property(lambda s: s._v(s.cs, kc.CS_D))
+    #: inelastic opening [m] of the linear softening law
+    inelastic_opening = property(lambda s: s._v(s.cs, kc.CS_UPN))
     bonded = property(lambda s: s._v(s.cm, kc.CM_BONDED))
     mode = property(lambda s: s._v(s.cm, kc.CM_MODE))
     fail = property(lambda s: s._v(s.cm, kc.CM_FAIL))

@@ -141,6 +141,8 @@ class ContactArrays:
         2 open; 0 none, 1 tension, 2 shear).
     material : (k,) int64 contact material index; node : (k,) int64 contact node (or -1).
     active : (k,) int8, 1 for a live contact, 0 for a crack whose contact was dropped.
+    damage : (k,) damage D of the linear softening law in [0, 1]: 1 for every failed
+        contact (either law), 0 for an intact brittle one.
 
     Line cells (q >= k, a contact drawn as the half-edges it carries):
 
@@ -165,10 +167,13 @@ class ContactArrays:
     cell_row: np.ndarray
     material_names: tuple = ()
     active: np.ndarray | None = None
+    damage: np.ndarray | None = None
 
     def __post_init__(self):
         if self.active is None:
             self.active = np.ones(len(self.sigma_n), np.int8)
+        if self.damage is None:
+            self.damage = np.where(np.asarray(self.fail) != 0, 1.0, 0.0)
 
     @property
     def count(self) -> int:
@@ -264,7 +269,8 @@ def contact_arrays(contacts, node_x, *, lost_cracks: bool = True) -> ContactArra
                 un=np.array(contacts.un, float),
                 us=np.array(contacts.shear_displacement, float), fail_time=ft, bonded=bonded,
                 mode=mode, fail=fail, material=np.array(contacts.material, np.int64),
-                node=node, active=np.ones(n, np.int8))
+                node=node, active=np.ones(n, np.int8),
+                damage=np.where(fail != 0, 1.0, np.array(contacts.damage, float)))
     names = tuple(law.name for law in contacts.laws)
     if lost_cracks:
         cr, lost = _lost_cracks(contacts, node, fail)
@@ -278,7 +284,8 @@ def contact_arrays(contacts, node_x, *, lost_cracks: bool = True) -> ContactArra
                          fail=np.array([code[m] for m in cr["mode"][lost]], np.int8),
                          material=np.array([index.get(m, -1) for m in cr["material"][lost]],
                                            np.int64),
-                         node=cr["node"][lost].astype(np.int64), active=np.zeros(k, np.int8))
+                         node=cr["node"][lost].astype(np.int64), active=np.zeros(k, np.int8),
+                         damage=np.ones(k))
             cols = {c: np.concatenate([cols[c], extra[c]]) for c in cols}
             side = np.concatenate([side, np.full(k, 3, np.int64)])
     seg, row = _half_edges(cols["node"], side, x, contacts.et)

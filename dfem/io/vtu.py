@@ -86,7 +86,7 @@ CONTACT_FIELDS = {"normal_stress": "sigma_n", "shear_stress": "tau",
                   "normal_displacement": "un", "shear_displacement": "us", "state": "state",
                   "failure_mode": "fail", "failure_time": "fail_time", "mode": "mode",
                   "bonded": "bonded", "material_id": "material", "node_id": "node",
-                  "active": "active"}
+                  "active": "active", "damage": "damage"}
 
 
 def contacts_mesh(arrays: ContactArrays):

@@ -4,10 +4,12 @@ Data layout (fixed-capacity buffers, ``cap`` rows, ``ctr[C_COUNT]`` of them in u
 :class:`dfem.contact.state.Contacts`:
 
 * ``ci`` (cap, 4) int64: node, current target edge, material, step of failure (-1);
-* ``cp`` (cap, 8) float64: kn, ks [Pa/m], c [Pa], tan phi, T [Pa], tan phi_r, gap0 [m]
-  (initial aperture added to the geometric gap), Lw [m] (tributary length times weight);
-* ``cs`` (cap, 8) float64: sn [Pa], tau [Pa], xi (edge parameter), accumulated shear
-  displacement [m], failure time [s], failure x, y [m], un [m];
+* ``cp`` (cap, 10) float64: kn, ks [Pa/m], c [Pa], tan phi, T [Pa], tan phi_r, gap0 [m]
+  (initial aperture added to the geometric gap), Lw [m] (tributary length times weight),
+  G_I, G_II [J/m^2] (fracture energies of the linear softening law; 0 = the brittle law);
+* ``cs`` (cap, 11) float64: sn [Pa], tau [Pa], xi (edge parameter), accumulated shear
+  displacement [m], failure time [s], failure x, y [m], un [m], damage D, inelastic
+  opening [m], the part of D made by the opening (the three last: softening law only);
 * ``cm`` (cap, 3) int8: bonded, mode, fail code; ``cside`` (cap,) int8: node sides
   (bit 0: the edge ending at the node, bit 1: the edge starting at it) whose half-length
   this contact carries;
@@ -29,13 +31,18 @@ from numba import njit, prange
 from numba.extending import overload
 
 from dfem.contact.laws import FAIL_NONE, MODE_OPEN, coulomb_update
+from dfem.contact.softening import softening_update
 
 # ci columns
 CI_NODE, CI_EDGE, CI_MAT, CI_FSTEP = 0, 1, 2, 3
 # cp columns
 CP_KN, CP_KS, CP_C, CP_TAN, CP_T, CP_TANR, CP_GAP0, CP_LW = 0, 1, 2, 3, 4, 5, 6, 7
+CP_GI, CP_GII = 8, 9
+CP_SIZE = 10
 # cs columns
 CS_SN, CS_TAU, CS_XI, CS_US, CS_FTIME, CS_FX, CS_FY, CS_UN = 0, 1, 2, 3, 4, 5, 6, 7
+CS_D, CS_UPN, CS_DN = 8, 9, 10
+CS_SIZE = 11
 # cm columns
 CM_BONDED, CM_MODE, CM_FAIL = 0, 1, 2
 # params (float64) entries
@@ -351,9 +358,20 @@ def contact_one_from(c, s0, tx0, ty0, ln0, gap0, dus0, pre, node_x, node_v, edge
         dus = _slip(node_v[i, 0], node_v[i, 1], node_v[p, 0], node_v[p, 1], node_v[q, 0],
                     node_v[q, 1], s, tx, ty, dt)
     un = gap + cp[c, CP_GAP0]
-    sn, tau, bonded, mode, event, diss = coulomb_update(
-        un, dus, cs[c, CS_TAU], cm[c, CM_BONDED], cp[c, CP_KN], cp[c, CP_KS], cp[c, CP_C],
-        cp[c, CP_TAN], cp[c, CP_T], cp[c, CP_TANR])
+    # a bonded contact of the linear softening law (G_I > 0); every other one (brittle, and
+    # softening ones once failed) follows the Coulomb law with tension cutoff
+    if bonded0 != 0 and cp[c, CP_GI] > 0.0:
+        sn, tau, bonded, mode, event, diss, dmg, upn, dmg_n = softening_update(
+            un, dus, cs[c, CS_TAU], cs[c, CS_D], cs[c, CS_UPN], cs[c, CS_DN], cp[c, CP_KN],
+            cp[c, CP_KS], cp[c, CP_C], cp[c, CP_TAN], cp[c, CP_T], cp[c, CP_TANR],
+            cp[c, CP_GI], cp[c, CP_GII])
+        cs[c, CS_D] = dmg
+        cs[c, CS_UPN] = upn
+        cs[c, CS_DN] = dmg_n
+    else:
+        sn, tau, bonded, mode, event, diss = coulomb_update(
+            un, dus, cs[c, CS_TAU], cm[c, CM_BONDED], cp[c, CP_KN], cp[c, CP_KS], cp[c, CP_C],
+            cp[c, CP_TAN], cp[c, CP_T], cp[c, CP_TANR])
     lw = cp[c, CP_LW]
     cs[c, CS_SN] = sn
     cs[c, CS_TAU] = tau
@@ -1067,6 +1085,8 @@ def _new_contact(m, i, e, free, s, g, bi, node_home, default_mat, block_mat, edg
     cp[m, CP_TANR] = mat_params[mat, 5]
     cp[m, CP_GAP0] = 0.0
     cp[m, CP_LW] = lw
+    cp[m, CP_GI] = 0.0
+    cp[m, CP_GII] = 0.0
     cs[m, :] = 0.0
     cs[m, CS_XI] = s
     cs[m, CS_UN] = g
