@@ -422,8 +422,11 @@ def test_kernel_interface_in_shear_dissipates_G_II_plus_friction():
                      fracture_energy_shear=g2, **KLAW)
     model, c, s = _two_blocks(law, vx=V, normal_stress=sn)
     st_ = model.state()
-    # past failure (elastic slip to the peak, 2 G_II / c of inelastic slip) by 1.9 x
-    steps = int(1.9 * ((coh + sn * 0.7) / ks + 2 * g2 / coh) / (V * s.dt))
+    # past failure (at 2 G_II / c of inelastic slip plus the elastic sn tan(phi) / ks,
+    # 340 um) by 1.3 x, 440 um: the upper block's end nodes then still face the lower
+    # block (at 0.5 mm they run off its corner, open, and their elastic energy leaves the
+    # books)
+    steps = int(1.3 * (sn * 0.7 / ks + 2 * g2 / coh) / (V * s.dt))
     rows = np.array(run(s, st_, c, steps, chunk=5,
                         probe=lambda st: (st.time * V, -block_force(c, 1)[0] / W,
                                           block_force(c, 1)[1] / W)))
