@@ -21,6 +21,7 @@ from dfem.contact import FAIL_SHEAR, FAIL_TENSION, MODE_OPEN, ContactLaw, Contac
 from dfem.contact.laws import coulomb_update
 from dfem.contact.softening import softening_update
 from dfem.errors import DfemInputError
+from dfem.io.fields import contact_arrays
 from dfem.kernels import contacts as kc
 from dfem.model import ModelBuilder
 from dfem.scene import scene_from_dict
@@ -393,8 +394,11 @@ def test_kernel_interface_in_tension_dissipates_G_I():
     steps = int(1.8 * 2 * g1 / KLAW["tensile_strength"] / (V * s.dt))  # past failure
     rows = np.array(run(s, st_, c, steps, chunk=2,
                         probe=lambda st: (st.time * V, block_force(c, 1)[1] / W,
-                                          c.damage.max())))
-    un, sn = rows[:, 0], rows[:, 1]
+                                          c.damage.mean(),
+                                          contact_arrays(c, st.node_x).damage.mean())))
+    un, sn, dmg = rows[:, 0], rows[:, 1], rows[:, 2]
+    assert np.all(np.diff(dmg) >= 0) and dmg[0] == 0 and dmg[-1] == 1  # irreversible
+    np.testing.assert_array_equal(rows[:, 3], dmg)  # the VTU field is the state's D
     ten = KLAW["tensile_strength"]
     work = float(np.sum(-0.5 * (sn[1:] + sn[:-1]) * np.diff(un)) - 0.5 * sn[0] * un[0])
     print(f"kernel tension: peak/T - 1 {-sn.min() / ten - 1:.2e}, booked/G_I - 1 "
@@ -408,6 +412,7 @@ def test_kernel_interface_in_tension_dissipates_G_I():
     dnf = 2 * g1 / ten
     mid = np.argmin(np.abs(un - 0.5 * (ten / 1e10 + dnf)))
     assert -sn[mid] == pytest.approx(0.5 * ten, rel=0.02)  # 2 %: a 2-step sample, 1-step lag
+    assert dmg[mid] == pytest.approx(0.5, rel=0.02)  # D = (u - T / kn) / (dnf - T / kn)
     assert np.all(c.fail == FAIL_TENSION) and np.all(c.mode == MODE_OPEN)
     assert c.crack_counts() == {"tension": c.count, "shear": 0}
     assert np.all(c.damage == 1.0)

@@ -134,7 +134,7 @@ def test_every_frame_round_trips_through_meshio(run):
         for name, attr in (("normal_stress", "sigma_n"), ("shear_stress", "tau"),
                            ("normal_displacement", "un"), ("shear_displacement", "us"),
                            ("state", "state"), ("failure_time", "fail_time"),
-                           ("node_id", "node")):
+                           ("node_id", "node"), ("damage", "damage")):
             np.testing.assert_array_equal(c.cell_data[name][0], getattr(arr, attr)[r])
         np.testing.assert_array_equal(c.points[:, :2].reshape(-1, 2, 2), arr.seg)
         for code, name in STATE_NAMES.items():

@@ -405,6 +405,11 @@ class Contacts:
         """(count,) block of each contact's node."""
         return self.node_block[self.node]
 
+    def damaged(self) -> bool:
+        """True once a contact of the linear softening law has started to soften (D > 0;
+        always False for the brittle law)."""
+        return bool(np.any(self.cs[: self.count, kc.CS_D] > 0.0))
+
     def open_count(self) -> int:
         return int(np.count_nonzero(self.mode == MODE_OPEN))
 

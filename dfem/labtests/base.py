@@ -426,15 +426,17 @@ def approach_control(solver, contacts, body: int, dof: int, v_approach: float,
     """The ``control`` of a platen test with an approach stage: ``body`` moves along
     ``dof`` at ``v_approach`` (signed, as the builder was given it) until the first flaw
     fails, then slows linearly to ``v_load`` over :data:`APPROACH_RAMP_STEPS` steps and
-    stays there. The stage is kept in ``stage`` (saved in checkpoints): ``approach_end_step``
-    is the step of the first failure (None before it)."""
+    stays there. With the linear softening law the stage ends already when the first bond
+    starts to soften (damage > 0): from then on the answer depends on the rate, as after a
+    brittle failure. The stage is kept in ``stage`` (saved in checkpoints):
+    ``approach_end_step`` is the step of the first failure or damage (None before it)."""
     stage.setdefault("approach_end_step", None)
 
     def control(st):
         start = stage["approach_end_step"]
         if start is None:
             c = contacts.crack_counts()
-            if c["tension"] + c["shear"] == 0:
+            if c["tension"] + c["shear"] == 0 and not contacts.damaged():
                 return
             stage["approach_end_step"] = start = int(st.step)
         s = min(1.0, (st.step - start) / APPROACH_RAMP_STEPS)
