@@ -80,10 +80,11 @@ def test_sigkill_then_resume_gives_the_uninterrupted_run(tmp_path, loading, inte
     assert len(list(ck.glob("ckpt_*.npz"))) <= 2  # the last two kept
 
 
-@pytest.mark.parametrize("approach", [None, 0.4])
-def test_ucs_resume_api_and_checkpoint_is_plain_data(tmp_path, approach):
+@pytest.mark.parametrize("approach,soft", [(None, False), (0.4, False), (0.4, True)])
+def test_ucs_resume_api_and_checkpoint_is_plain_data(tmp_path, approach, soft):
     """In process: a UCS run resumed from its second-to-last checkpoint repeats the rows;
-    with an approach stage (0.4 m/s, then 0.2) too, whose state is in the checkpoint."""
+    with an approach stage (0.4 m/s, then 0.2) too, whose state is in the checkpoint; and
+    with softening flaws, whose damage history is in the contact buffers."""
     from dfem.io.checkpoint import list_checkpoints, load_checkpoint
     from dfem.run import build_test, run_test
     from dfem.scene import load_scene
@@ -91,6 +92,9 @@ def test_ucs_resume_api_and_checkpoint_is_plain_data(tmp_path, approach):
     sets = ["tessellation.edge_length=0.012", "mesh.zone_size=0.006", "solver.threads=1",
             "output.history_every=200", "output.vtu_every=0", "test.platen_velocity=0.2",
             f"test.approach_velocity={approach or 0.2}"]
+    if soft:
+        sets += ["materials.flaw.softening=linear", "materials.flaw.fracture_energy_tension=30",
+                 "materials.flaw.fracture_energy_shear=75"]
     scene = load_scene(EX / "ucs.toml", sets)
     a = tmp_path / "a"
     ra = run_test(build_test(scene), a, pictures=False, checkpoint_every=1000)
@@ -106,7 +110,12 @@ def test_ucs_resume_api_and_checkpoint_is_plain_data(tmp_path, approach):
         assert all(z[k].dtype != object for k in z.files)
         head = json.loads(bytes(z["header"]).decode())
     assert head["format"] == "dfem-checkpoint" and head["step"] > 0
-    header, _ = load_checkpoint(cks[0])
+    header, arrays = load_checkpoint(cks[0])
+    if soft:  # bonds softening at the checkpoint: the resume must carry D on
+        from dfem.kernels.contacts import CS_D
+
+        d = arrays["contacts_cs"][: int(arrays["contacts_ctr"][0]), CS_D]
+        assert ((d > 0) & (d < 1)).any()
     rb = run_test(build_test(scene), b, pictures=False, resume=True)
     for k in ("ucs", "young_modulus", "cycles", "energy_balance_error", "approach_end_strain"):
         assert ra[k] == rb[k] or (np.isnan(ra[k]) and np.isnan(rb[k])), k
