@@ -185,10 +185,33 @@ def check_softening(key: str, m) -> None:
                                  'softening = "linear" (the strength that softens)')
     apex = m.cohesion / math.tan(math.radians(m.friction_angle)) if m.friction_angle > 0 \
         else math.inf
+    # 1e-12: T set to c / tan(phi) computed elsewhere may differ from apex by round-off
     if m.tensile_strength > apex * (1 + 1e-12):
         raise DfemInputError(f"{key}.tensile_strength", m.tensile_strength,
                              f'must be <= c / tan(phi) = {apex:.6g} Pa (the Coulomb apex) '
                              'when softening = "linear"')
+    kn, ks = m.normal_stiffness, m.shear_stiffness
+    kn = math.nan if kn == "auto" else float(kn)
+    ks = kn if ks == "auto" else float(ks)
+    check_softening_stiffness(key, m, kn, ks)
+
+
+def check_softening_stiffness(key: str, m, kn: float, ks: float, where: str = "") -> None:
+    """Raise DfemInputError unless the softening branch of contact material ``m`` is longer
+    than its elastic one at stiffnesses ``kn``, ``ks`` [Pa/m]: ``G_I > T^2 / (2 kn)`` and
+    ``G_II > c^2 / (2 ks)``. A smaller G would make the stress-displacement curve snap back
+    (the inelastic displacement to failure shorter than the elastic one at the peak): under
+    a prescribed displacement the bond could not follow it and would fail at once,
+    dissipating the elastic energy at the peak instead of G. NaN stiffnesses ("auto" before
+    the contacts are built, where ``where`` names the contact) pass."""
+    for f, s, k, what in (("fracture_energy_tension", m.tensile_strength, kn, "T^2 / (2 kn)"),
+                          ("fracture_energy_shear", m.cohesion, ks, "c^2 / (2 ks)")):
+        g = getattr(m, f)
+        gmin = s * s / (2.0 * k)
+        if g <= gmin:  # False for NaN
+            raise DfemInputError(f"{key}.{f}", g, f"must exceed {what} = {gmin:.6g} J/m^2"
+                                 f"{where} (the elastic energy at the peak): with less the "
+                                 "softening branch would snap back")
 
 
 class TestSpec(_Strict):

@@ -1,6 +1,7 @@
 """Contacts between blocks: the Coulomb slip law with tension cutoff, geometry, history.
 
 ``ContactLaw`` (parameters, validation), ``coulomb_update`` / ``update`` (the pure law),
+``softening_update`` (the linear softening law of ``softening = "linear"``),
 ``Contacts`` (contact points, buffers, broad phase, cracks), ``run_with_contacts`` (drive a
 :class:`dfem.solver.Solver` with contacts).
 """
@@ -17,6 +18,7 @@ from dfem.contact.laws import (
     coulomb_update,
     update,
 )
+from dfem.contact.softening import softening_update
 from dfem.contact.state import Contacts
 
 __all__ = [
@@ -31,5 +33,6 @@ __all__ = [
     "attach",
     "coulomb_update",
     "run_with_contacts",
+    "softening_update",
     "update",
 ]

@@ -180,10 +180,8 @@ class ContactLaw:
                     "must lie in [0, 90) degrees")
         from dfem.scene import check_softening
 
+        # the stiffness part with numbers only; "auto" is checked per contact at build
         check_softening(key, self)
-        if self.softening == "linear":
-            kn, ks = self.stiffness()  # NaN for "auto": checked per contact at build
-            self.check_stiffness(kn, ks)
 
     @classmethod
     def from_scene(cls, material, name: str) -> ContactLaw:
@@ -229,22 +227,11 @@ class ContactLaw:
         return float(self.fracture_energy_tension), float(self.fracture_energy_shear)
 
     def check_stiffness(self, kn: float, ks: float, where: str = "") -> None:
-        """Raise DfemInputError unless the softening branch is longer than the elastic one
-        at stiffnesses ``kn``, ``ks`` [Pa/m]: ``G_I > T^2 / (2 kn)`` and
-        ``G_II > c^2 / (2 ks)``. A smaller G would make the stress-displacement curve snap
-        back (the inelastic displacement to failure shorter than the elastic one at the
-        peak): under a prescribed displacement the bond could not follow it and would fail
-        at once, dissipating the elastic energy at the peak instead of G. NaN stiffnesses
-        ("auto" before the contacts are built) pass."""
-        key = f"materials.{self.name}"
-        for f, s, k, what in (
-                ("fracture_energy_tension", self.tensile_strength, kn, "T^2 / (2 kn)"),
-                ("fracture_energy_shear", self.cohesion, ks, "c^2 / (2 ks)")):
-            g = getattr(self, f)
-            gmin = s * s / (2.0 * k)
-            require(not g <= gmin, f"{key}.{f}", g,
-                    f"must exceed {what} = {gmin:.6g} J/m^2{where} (the elastic energy at the "
-                    "peak): with less the softening branch would snap back")
+        """:func:`dfem.scene.check_softening_stiffness` of this law at ``kn``, ``ks``
+        [Pa/m] (G_I > T^2 / (2 kn), G_II > c^2 / (2 ks))."""
+        from dfem.scene import check_softening_stiffness
+
+        check_softening_stiffness(f"materials.{self.name}", self, kn, ks, where)
 
     def params(self, kn: float | None = None, ks: float | None = None) -> tuple:
         """``(kn, ks, c, tan phi, T, tan phi_r)`` for :func:`coulomb_update`."""
