@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from numba import njit
 
 from dfem.errors import require
+from dfem.softening_keys import check_softening, check_softening_stiffness
 
 #: contact modes (``Contacts.mode``)
 MODE_STICK = 0  #: in contact, elastic in shear (bonded or not)
@@ -178,8 +179,6 @@ class ContactLaw:
                 continue
             require(_finite(v) and 0.0 <= v < 90.0, f"{key}.{f}", v,
                     "must lie in [0, 90) degrees")
-        from dfem.scene import check_softening
-
         # the stiffness part with numbers only; "auto" is checked per contact at build
         check_softening(key, self)
 
@@ -227,10 +226,8 @@ class ContactLaw:
         return float(self.fracture_energy_tension), float(self.fracture_energy_shear)
 
     def check_stiffness(self, kn: float, ks: float, where: str = "") -> None:
-        """:func:`dfem.scene.check_softening_stiffness` of this law at ``kn``, ``ks``
+        """:func:`dfem.softening_keys.check_softening_stiffness` of this law at ``kn``, ``ks``
         [Pa/m] (G_I > T^2 / (2 kn), G_II > c^2 / (2 ks))."""
-        from dfem.scene import check_softening_stiffness
-
         check_softening_stiffness(f"materials.{self.name}", self, kn, ks, where)
 
     def params(self, kn: float | None = None, ks: float | None = None) -> tuple:

@@ -41,7 +41,8 @@ class Contacts:
     :attr:`sigma_n` [Pa] (compression positive), :attr:`tau` [Pa], :attr:`bonded`,
     :attr:`mode` (0 stick, 1 slip, 2 open), :attr:`fail` (0 none, 1 tension, 2 shear),
     :attr:`fail_time` [s], :attr:`fail_step`, :attr:`length` [m] (tributary length times
-    weight), :attr:`un` [m] (effective gap). Crack bookkeeping: :attr:`cracks`,
+    weight), :attr:`un` [m] (effective gap), :attr:`damage` (the softening law's D).
+    Crack bookkeeping: :attr:`cracks`,
     :meth:`crack_counts`, :attr:`crack_history`, :attr:`friction_work` [J/m].
     """
 
