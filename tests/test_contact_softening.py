@@ -384,8 +384,10 @@ def _two_blocks(law, *, vx=None, vy=None, normal_stress=0.0):
     return model, c, Solver(model)
 
 
-def test_kernel_interface_in_tension_dissipates_G_I():
-    g1 = 3 * KLAW["tensile_strength"] ** 2 / (2 * KLAW["normal_stiffness"])  # 13.5 J/m^2
+@pytest.mark.parametrize("gfac", [3.0, 8.0])
+def test_kernel_interface_in_tension_dissipates_G_I(gfac):
+    # G_I = 3 and 8 x the peak elastic energy: 13.5 and 36 J/m^2
+    g1 = gfac * KLAW["tensile_strength"] ** 2 / (2 * KLAW["normal_stiffness"])
     law = ContactLaw(name="joint", softening="linear", fracture_energy_tension=g1,
                      fracture_energy_shear=100.0, **KLAW)
     model, c, s = _two_blocks(law, vy=V)
@@ -401,7 +403,7 @@ def test_kernel_interface_in_tension_dissipates_G_I():
     np.testing.assert_array_equal(rows[:, 3], dmg)  # the VTU field is the state's D
     ten = KLAW["tensile_strength"]
     work = float(np.sum(-0.5 * (sn[1:] + sn[:-1]) * np.diff(un)) - 0.5 * sn[0] * un[0])
-    print(f"kernel tension: peak/T - 1 {-sn.min() / ten - 1:.2e}, booked/G_I - 1 "
+    print(f"kernel tension G_I {g1:.3g}: peak/T - 1 {-sn.min() / ten - 1:.2e}, booked/G_I - 1 "
           f"{c.friction_work / W / g1 - 1:.2e}, work/G_I - 1 {work / g1 - 1:.2e}")
     # 1 %: acceptance; the sample every 2 steps (2e-7 m of a 9e-5 m branch) and the one-step
     # lag of the force sample are well below it
