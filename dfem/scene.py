@@ -26,6 +26,7 @@ from pydantic import (
 )
 
 from dfem.errors import DfemInputError
+from dfem.softening_keys import check_softening
 
 Pos = Annotated[float, Field(gt=0.0, allow_inf_nan=False)]
 NonNeg = Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
@@ -148,6 +149,12 @@ class ContactMaterial(_Strict):
     friction_angle: Annotated[float, Field(ge=0.0, lt=90.0)] = 30.0  #: [deg]
     tensile_strength: NonNeg = 0.0  #: [Pa]
     residual_friction_angle: Annotated[float, Field(ge=0.0, lt=90.0)] | None = None
+    #: "brittle": c = T = 0 at once when a bond fails; "linear": T and c fall linearly to
+    #: zero with the inelastic opening / slip, spending the fracture energies below
+    #: (docs/theory.md, "Displacement softening of the bonds")
+    softening: Literal["brittle", "linear"] = "brittle"
+    fracture_energy_tension: Pos | None = None  #: G_I [J/m^2], softening = "linear"
+    fracture_energy_shear: Pos | None = None  #: G_II [J/m^2], softening = "linear"
 
 
 class TestSpec(_Strict):
@@ -317,6 +324,9 @@ class Scene(_Strict):
             )
         if not isinstance(self.materials.get("flaw"), ContactMaterial):
             raise DfemInputError("materials.flaw", None, "the flaw contact law is required")
+        for name, m in self.materials.items():
+            if isinstance(m, ContactMaterial):
+                check_softening(f"materials.{name}", m)
         return self
 
     @property
