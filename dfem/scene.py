@@ -182,6 +182,11 @@ class TestSpec(_Strict):
     #: normal force's line of action stays at the platen's centre); "traction" =
     #: normal_stress as a dead load on the specimen's top, free to deform and tilt
     normal_loading: Literal["platen", "tilting_platen", "traction"] = "platen"
+    #: direct shear: "fixed_walls" = the upper box walls are driven horizontally and held
+    #: vertically (the specimen dilates by sliding up along them); "rising" = they also
+    #: follow the top (the platen, or the traction-loaded top edge) vertically, as the
+    #: upper box of a real shear box rises with the specimen under the normal load
+    shear_box: Literal["fixed_walls", "rising"] = "fixed_walls"
     platen_velocity: Pos = 0.02  #: ucs / brazilian [m/s]
     #: ucs [m/s]: the platen's velocity until the first flaw fails (the elastic stage,
     #: whose answer does not depend on the rate); it then slows to platen_velocity

@@ -298,3 +298,51 @@ def test_a_run_stops_at_the_row_that_confirms_its_peak():
     # 3 %: the tolerance of the persistent-joint tests above, same scene
     assert res["peak_shear_stress"] == pytest.approx(friction, rel=0.03)
     assert res["residual_plateau_shear_stress"] == pytest.approx(friction, rel=0.03)
+
+
+@pytest.mark.parametrize("loading", ["platen", "traction"])
+def test_rising_box_walls_follow_the_top(loading):
+    """test.shear_box = "rising": the upper walls rise with the top (the platen, or the
+    mean of the traction-loaded top edge); a persistent frictional joint still slides at
+    sigma_n tan 30."""
+    sn = 0.5e6
+    scene = _persistent_joint_scene(sn, [
+        "test.max_shear_displacement=8e-4",
+        "tessellation.edge_length=0.012",
+        "mesh.zone_size=0.006",
+        "output.history_every=200",
+        f'test.normal_loading="{loading}"',
+        'test.shear_box="rising"',
+        "joints.0.persistence=0.5",  # a bridge to break: the top rises by dilation
+        "materials.flaw.cohesion=0.3e6",
+        "materials.flaw.tensile_strength=0.3e6",
+    ])
+    from dfem.run import build_test, run_test
+
+    lab = build_test(scene)
+    res = run_test(lab, None, progress=False, pictures=False)
+    assert res["shear_box"] == "rising"
+    rows = lab.rows
+    dil = rows[-1]["normal_displacement"]
+    wall = lab.state.body_q[3, 1] - lab.stage["y_w0"]  # upper_left: the fourth body added
+    moved = max(abs(r1["normal_displacement"] - r0["normal_displacement"])
+                for r0, r1 in zip(rows[:-1], rows[1:], strict=True))
+    assert abs(dil) > 5 * moved  # the top did move (a test that can fail)
+    # the walls trail the top by at most its movement over one chunk (history row)
+    assert abs(wall - dil) <= moved * (1 + 1e-9)
+
+
+def test_rising_box_persistent_joint_peak_is_friction():
+    """k = 1 in the rising box: peak = sigma_n tan 30 within the 3 % of the fixed walls."""
+    sn = 0.5e6
+    scene = _persistent_joint_scene(sn, [
+        "test.max_shear_displacement=8e-4",
+        "tessellation.edge_length=0.012",
+        "mesh.zone_size=0.006",
+        "output.history_every=200",
+        'test.shear_box="rising"',
+    ])
+    res = run_scene(scene, None)
+    friction = sn * math.tan(math.radians(30.0))
+    # 3 %: the tolerance of test_persistent_joint_peak_is_friction, same scene
+    assert res["peak_shear_stress"] == pytest.approx(friction, rel=0.03)

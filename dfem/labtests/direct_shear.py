@@ -189,6 +189,26 @@ def build(scene: Scene) -> LabTest:
     ref = {"y_p0": top_y(state), "r_p0": 0.0}
 
     kcns = t.normal_stiffness
+    rising = t.shear_box == "rising"
+    every = scene.output.history_every
+    walls_up = [bodies["upper_left"], bodies["upper_right"]]
+
+    def follow_top(st):
+        """``test.shear_box = "rising"``: before each chunk, the upper walls' vertical
+        velocity is the top's rise rate over the last chunk plus the offset between their
+        rise and the top's since shearing began, closed over one chunk, so the walls keep
+        their height on the specimen to within the top's movement in a chunk."""
+        y_top = top_y(st)
+        rise = y_top - ref["y_p0"]
+        last = ref.get("y_top_last", y_top)
+        ref["y_top_last"] = y_top
+        y_w = float(st.body_q[walls_up[0], 1])
+        span = every * solver.dt
+        vy = (y_top - last) / span + (rise - (y_w - ref["y_w0"])) / span
+        m = solver.model
+        vp = np.array(m.body_vpres)
+        vp[walls_up, 1] = vy
+        solver.model = m.with_controls(body_vpres=vp)
 
     def measure(st):
         row = common_row(st, solver, contacts)
@@ -249,6 +269,7 @@ def build(scene: Scene) -> LabTest:
                 break
         ref["consolidation_settled"] = bool(done)
         ref["y_p0"] = top_y(st)
+        ref["y_w0"] = float(st.body_q[bodies["upper_left"], 1])
         if tilting:
             ref["r_p0"] = float(st.body_q[p, 2])
         ref["shearing"] = True
@@ -362,7 +383,9 @@ def build(scene: Scene) -> LabTest:
         loading_velocity=v,
         setup_time_s=t_setup,
         prepare=prepare,
-        info={"box_gap": gap, "shear_plane_y": ys, "normal_loading": t.normal_loading},
+        control=follow_top if rising else None,
+        info={"box_gap": gap, "shear_plane_y": ys, "normal_loading": t.normal_loading,
+              "shear_box": t.shear_box},
         stage=ref,
     )
 
