@@ -118,6 +118,9 @@ def _parser() -> argparse.ArgumentParser:
     pp.add_argument("--reuse", action="store_true",
                     help="read back direct shear runs already finished in OUT (same scene"
                     " and dfem version) instead of running them again")
+    pp.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a set-up for every scene of the studies, after their own settings"
+                    " (test.* keys: the direct shear scenes only)")
     pp.add_argument(
         "--only",
         default=None,
@@ -255,7 +258,8 @@ def _paper(args) -> int:
 
     only = args.only.split(",") if args.only else None
     r = run_paper(args.out, quick=args.quick, workers=args.workers, only=only,
-                  normal_loading=args.normal_loading, seeds=args.seeds, reuse=args.reuse)
+                  normal_loading=args.normal_loading, seeds=args.seeds, reuse=args.reuse,
+                  sets=args.set)
     print(f"{len(r['studies'])} studies in {r['wall_time_s']:.0f} s -> {args.out}/report.md")
     return 0
 

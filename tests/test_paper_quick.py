@@ -111,3 +111,35 @@ def test_paper_reuse_counts_the_runs_read_back(tmp_path):
     assert again["studies"]["closed_joints"][0]["table"] == \
         first["studies"]["closed_joints"][0]["table"]
     assert "2 of the 2 direct shear runs were read back" in (tmp_path / "report.md").read_text()
+
+
+def test_paper_quick_sets_a_set_up(tmp_path, monkeypatch):
+    """--set reaches every direct shear run (test.* keys only those) and the UCS
+    calibration (other keys), and the report names it; the report counts the runs with a
+    peak."""
+    import dfem.labtests.paper as paper
+
+    seen = []
+    real = paper.calibrate
+
+    def spy(scene, *a, **kw):
+        seen.append(scene)
+        return real(scene, *a, **kw)
+
+    monkeypatch.setattr(paper, "calibrate", spy)
+    sets = ['test.shear_box="rising"', "materials.rock.poisson_ratio=0.25"]
+    r = run_paper(tmp_path, quick=True, workers=2, progress=False,
+                  only=["closed_joints", "ucs"], sets=sets)
+    assert r["settings"]["sets"] == sets
+    report = (tmp_path / "report.md").read_text()
+    assert '--set test.shear_box="rising"' in report
+    runs = list((tmp_path / "closed_joints").rglob("result.json"))
+    assert runs
+    for f in runs:
+        assert json.loads(f.read_text())["shear_box"] == "rising"
+    pc = r["checks"]["peaks"]
+    assert pc["entries"] == len(runs)
+    assert f"**{pc['peaked']} of the {pc['entries']} direct shear runs reach a peak**" in report
+    # the UCS calibration got the rock's set, not the direct shear's test key
+    (ucs,) = seen
+    assert ucs.rock.poisson_ratio == 0.25 and ucs.test.kind == "ucs"

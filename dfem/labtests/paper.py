@@ -113,6 +113,7 @@ def run_paper(
     normal_loading: str = "platen",
     seeds: int = 1,
     reuse: bool = False,
+    sets: list[str] | None = None,
 ) -> dict:
     """Run the studies into ``outdir``; ``normal_loading`` is the direct shear studies'
     ``test.normal_loading``: "platen" (the default, the template's servo platen),
@@ -129,15 +130,22 @@ def run_paper(
 
     ``reuse``: direct shear runs already finished in ``outdir`` with the same scene and dfem
     version are read back, not run again (the report counts them); the UCS calibration
-    always runs."""
+    always runs.
+
+    ``sets`` (``KEY=VALUE``, as ``dfem run --set``): a set-up applied to every scene of the
+    studies after the study's own settings, e.g. ``test.shear_box="rising"`` or
+    ``tessellation.kind="trigon"``; keys under ``test.`` go to the direct shear scenes
+    only, the others to the UCS calibration as well (the same synthetic rock)."""
     check_seeds(seeds)
+    user = list(sets or [])
+    user_ucs = [x for x in user if not x.strip().startswith("test.")]
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
     base = _base(quick)
     stresses = QUICK_STRESSES if quick else FULL_STRESSES
     results: dict = {"quick": quick,
                      "settings": {**settings(), "normal_loading": normal_loading,
-                                  "seeds": seeds},
+                                  "seeds": seeds, "sets": user},
                      "studies": {}}
     t_all = time.perf_counter()
 
@@ -147,7 +155,7 @@ def run_paper(
     pending: list = []  # (study, label, scene, folder, tasks), run together below
 
     def env(name, sets, label):
-        sc = _ds(base + [f'test.normal_loading="{normal_loading}"'] + sets)
+        sc = _ds(base + [f'test.normal_loading="{normal_loading}"'] + sets + user)
         sub = out / name / label
         entry = {"label": label}
         pending.append((entry, sc, sub, envelope_tasks(sc, stresses, sub, seeds=seeds,
@@ -208,6 +216,7 @@ def run_paper(
                 if quick
                 else []
             )
+            + user_ucs
         )
         t0 = time.perf_counter()
         try:
@@ -469,7 +478,8 @@ def report(results: dict) -> str:
     lines = ["# dfem reproduction of the seed paper's studies", ""]
     lines.append(
         f"Made by `dfem paper{' --quick' if results['quick'] else ''}"
-        + _loading_flag(s.get("normal_loading", "platen")) +
+        + _loading_flag(s.get("normal_loading", "platen"))
+        + "".join(f" --set {x}" for x in s.get("sets", [])) +
         f"{f' --seeds {n_seeds}' if n_seeds > 1 else ''}` in"
         f" {results['wall_time_s']:.0f} s. Table 1 properties (E = 4.5 GPa, flaw friction 37°,"
         " tensile strength 1.1 MPa, kn = 40 GPa/m, ks = 20 GPa/m, aperture 0.1 mm, 7 mm"
