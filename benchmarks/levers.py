@@ -1,0 +1,126 @@
+"""Which set-up makes a direct shear curve peak? The levers measured side by side.
+
+Run: ``.venv/bin/python benchmarks/levers.py`` (not part of ``make bench``; tens of
+minutes on two cores). Options: ``--setups fixed,rising`` (names of :data:`SETUPS`),
+``--persistence 0,0.5``, ``--normal-stress 0.3e6,1.5e6,2.4e6``, ``--seeds 1,2``,
+``--workers 2``, ``--json PATH``; ``--markdown PATH`` prints the tables of a written JSON.
+
+Every run is the paper run's persistence scene (examples/direct_shear.toml with the
+sections 6-8 properties, :data:`dfem.labtests.paper.SERIES_30`) at persistence k and
+normal stress sigma_n, with a set-up's overrides on top, run to its confirmed peak or to
+the default ``max_shear_displacement`` (10 % of the width; dfem.labtests.peak). Per
+set-up the report gives the share of runs that peak, each run's peak, where, how it was
+confirmed, the first peak, the dilation at the peak and the cycles; then per set-up and k
+the mean peak over the seeds at each normal stress and the seed spread.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from _report import cli, header, save  # noqa: E402
+
+from dfem.labtests.paper import SERIES_30  # noqa: E402
+from dfem.labtests.sweep import run_tasks, task  # noqa: E402
+from dfem.scene import load_scene  # noqa: E402
+
+SCENE = ROOT / "examples" / "direct_shear.toml"
+OUT = ROOT / "benchmarks" / "results" / "levers.json"
+#: the set-ups compared: scene overrides on the paper run's persistence scenes
+SETUPS = {
+    "fixed": {},
+    "rising": {"test.shear_box": "rising"},
+    "trigon": {"tessellation.kind": "trigon"},
+    "trigon_rising": {"tessellation.kind": "trigon", "test.shear_box": "rising"},
+    "softening": {"materials.flaw.softening": "linear",
+                  "materials.flaw.fracture_energy_tension": 30.0,
+                  "materials.flaw.fracture_energy_shear": 75.0},
+    "softening_rising": {"materials.flaw.softening": "linear",
+                         "materials.flaw.fracture_energy_tension": 30.0,
+                         "materials.flaw.fracture_energy_shear": 75.0,
+                         "test.shear_box": "rising"},
+}
+
+
+def _floats(s: str) -> list[float]:
+    return [float(x) for x in s.split(",") if x.strip()]
+
+
+def main(argv: list[str] | None = None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--setups", default="fixed,rising")
+    ap.add_argument("--persistence", default="0,0.5")
+    ap.add_argument("--normal-stress", default="0.3e6,1.5e6,2.4e6")
+    ap.add_argument("--seeds", default="1")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--json", default=str(OUT))
+    a = ap.parse_args(argv)
+    setups = [s for s in a.setups.split(",") if s]
+    for s in setups:
+        if s not in SETUPS:
+            ap.error(f"--setups: {s!r} is not one of {sorted(SETUPS)}")
+    base = load_scene(SCENE, [*SERIES_30, "output.vtu_every=0", "solver.threads=1"])
+    keys, tasks = [], []
+    tmp = Path(tempfile.mkdtemp(prefix="dfem_levers_"))
+    for s in setups:
+        for k in _floats(a.persistence):
+            for sn in _floats(a.normal_stress):
+                for seed in [int(x) for x in a.seeds.split(",")]:
+                    sets = {**SETUPS[s], "joints.0.persistence": k, "test.normal_stress": sn,
+                            "tessellation.seed": seed}
+                    keys.append({"setup": s, "k": k, "normal_stress": sn, "seed": seed})
+                    tasks.append(task(base, sets, tmp / f"{s}_k{k:g}_{sn:g}_{seed}"))
+    results = run_tasks(tasks, workers=a.workers, keep_going=True)
+    rows = []
+    for key, res in zip(keys, results, strict=True):
+        if "error" in res:
+            rows.append({**key, "error": res["error"]})
+            continue
+        rows.append({**key, **{f: res.get(f) for f in (
+            "peak_shear_stress", "shear_displacement_at_peak", "peak_reached",
+            "peak_confirmed_by", "first_peak_shear_stress", "shear_displacement_at_first_peak",
+            "dilation_at_peak", "cycles", "wall_time_s")}})
+    report = {**header(__file__, argv), "setups": {s: SETUPS[s] for s in setups},
+              "rows": rows}
+    save(report, a.json, markdown(report))
+    return report
+
+
+def markdown(report: dict) -> str:
+    rows = report["rows"]
+    out = ["| set-up | k | sigma_n [MPa] | seed | peak [MPa] | at [mm] | confirmed by | first "
+           "peak [MPa] at [mm] | dilation at peak [mm] | cycles |",
+           "|---|---:|---:|---:|---:|---:|---|---|---:|---:|"]
+    for r in rows:
+        if "error" in r:
+            out.append(f"| {r['setup']} | {r['k']:g} | {r['normal_stress'] * 1e-6:g} |"
+                       f" {r['seed']} | error: {r['error'][:60]} | | | | | |")
+            continue
+        fp = ("-" if r["first_peak_shear_stress"] is None else
+              f"{r['first_peak_shear_stress'] * 1e-6:.3f} at"
+              f" {r['shear_displacement_at_first_peak'] * 1e3:.2f}")
+        out.append(
+            f"| {r['setup']} | {r['k']:g} | {r['normal_stress'] * 1e-6:g} | {r['seed']} |"
+            f" {r['peak_shear_stress'] * 1e-6:.3f} | {r['shear_displacement_at_peak'] * 1e3:.2f} |"
+            f" {r['peak_confirmed_by'] or '**no peak**'} | {fp} |"
+            f" {r['dilation_at_peak'] * 1e3:.2f} | {r['cycles']:,} |")
+    out += ["", "| set-up | runs with a peak | cycles (mean) |", "|---|---:|---:|"]
+    for s in report["setups"]:
+        mine = [r for r in rows if r["setup"] == s and "error" not in r]
+        if mine:
+            n = sum(bool(r["peak_reached"]) for r in mine)
+            out.append(f"| {s} | {n} of {len(mine)} |"
+                       f" {np.mean([r['cycles'] for r in mine]):,.0f} |")
+    return "\n".join(out)
+
+
+if __name__ == "__main__":
+    cli(main, markdown)
