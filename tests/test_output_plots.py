@@ -44,6 +44,20 @@ def test_envelope_draws_points_fit_and_branches(tmp_path):
     assert (tmp_path / "env.png").stat().st_size > 1000
 
 
+def test_envelope_draws_runs_without_a_peak_open_and_fits_only_the_peaks(tmp_path):
+    sn = np.array([0.5, 1.0, 2.0, 2.4]) * 1e6
+    tau = 1e6 + 0.7 * sn
+    tau[-1] *= 1.5  # a hardening run's maximum at the end: not on the strength line
+    fig = plot.plot_envelope(sn, tau, None, peaked=[True, True, True, False])
+    ax = fig.axes[0]
+    np.testing.assert_allclose(ax.lines[0].get_ydata(), tau[:3] * 1e-6)
+    assert ax.lines[1].get_markerfacecolor() == "none"
+    np.testing.assert_allclose(ax.lines[1].get_ydata(), tau[3:] * 1e-6)
+    assert "no peak" in ax.lines[1].get_label()
+    # the fit goes through the three peaks exactly (round-off of the 2x2 solve)
+    assert "c = 1.00 MPa" in ax.lines[2].get_label()
+
+
 def test_direct_shear_plot_in_mpa_and_mm():
     u = np.linspace(0, 2e-3, N)
     tau = 1e6 * np.sin(u / 2e-3 * np.pi)

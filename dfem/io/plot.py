@@ -256,7 +256,7 @@ def mohr_coulomb_fit(normal_stress, shear_stress) -> tuple[float, float]:
 
 def plot_envelope(normal_stress, shear_stress, path: str | Path | None = None, *,
                   fit: bool = True, branches: dict | None = None, title: str = "",
-                  label: str = "dfem"):
+                  label: str = "dfem", peaked=None):
     """Strength envelope: peak shear stress against normal stress [MPa].
 
     Parameters
@@ -265,16 +265,22 @@ def plot_envelope(normal_stress, shear_stress, path: str | Path | None = None, *
     fit : draw the least-squares Mohr-Coulomb line (:func:`mohr_coulomb_fit`).
     branches : optional analytic curves, name -> callable ``tau(sigma)`` [Pa -> Pa] or a
         pair of arrays ``(sigma, tau)`` [Pa].
+    peaked : optional (k,) bools: False draws the point open, labelled as having no peak
+        (a maximum up to where the run stopped, not a strength; dfem.labtests.peak).
     """
     s = np.asarray(normal_stress, float)
     t = np.asarray(shear_stress, float)
+    ok = np.ones(len(s), bool) if peaked is None else np.asarray(peaked, bool)
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6, 4.5), dpi=150)
-    ax.plot(s * 1e-6, t * 1e-6, "o", color="k", label=label)
+    ax.plot(s[ok] * 1e-6, t[ok] * 1e-6, "o", color="k", label=label)
+    if not ok.all():
+        ax.plot(s[~ok] * 1e-6, t[~ok] * 1e-6, "o", mfc="none", color="k",
+                label="no peak (maximum at the end of the run)")
     hi = max(float(np.nanmax(s)) if len(s) else 1.0, 1e-30) * 1.1
     grid = np.linspace(0.0, hi, 100)
-    if fit and len(s) >= 2:
-        c, phi = mohr_coulomb_fit(s, t)
+    if fit and ok.sum() >= 2:  # the points with a peak only: a maximum is not a strength
+        c, phi = mohr_coulomb_fit(s[ok], t[ok])
         ax.plot(grid * 1e-6, (c + grid * np.tan(np.radians(phi))) * 1e-6, "k--", lw=1.0,
                 label=f"Mohr-Coulomb fit: c = {c * 1e-6:.2f} MPa, $\\phi$ = {phi:.1f}°")
     for k, (name, br) in enumerate((branches or {}).items()):

@@ -185,6 +185,8 @@ def plot(scene: Scene, table: dict, path: Path, *, title: str | None = None) -> 
         branches=analytic_branches(scene),
         title=title or scene.title,
         label="dfem (mean over seeds)" if max(table["runs"]) > 1 else "dfem",
+        peaked=[k == n for k, n in zip(table.get("peaked", table["runs"]), table["runs"],
+                                       strict=True)],
     )
     ax = fig.axes[0]
     if max(table["runs"]) > 1:
