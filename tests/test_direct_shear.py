@@ -346,3 +346,34 @@ def test_rising_box_persistent_joint_peak_is_friction():
     friction = sn * math.tan(math.radians(30.0))
     # 3 %: the tolerance of test_persistent_joint_peak_is_friction, same scene
     assert res["peak_shear_stress"] == pytest.approx(friction, rel=0.03)
+
+
+def test_every_strength_and_stiffness_doubled_doubles_the_peak():
+    """Scale invariance: with c, T, sigma_n, E, kn and ks doubled (density kept), the
+    quasi-static problem is the same with every stress doubled; with the box velocity
+    times sqrt(2) (the time step shrinks by sqrt(2)) the explicit run is too, step for
+    step, and the peak doubles. The 1 %: the consolidation ends at a 200-step chunk
+    boundary picked by a threshold on the platen's settling, which round-off can move by a
+    chunk (measured: 1,200 against 1,400 steps, peak ratio 2.0018)."""
+    base = ["tessellation.edge_length=0.012", "mesh.zone_size=0.006",
+            "output.history_every=200", "test.max_shear_displacement=6e-4",
+            "joints.0.persistence=0.5", "output.vtu_every=0"]
+
+    def scaled(f):
+        return load_scene(ROOT / "examples" / "direct_shear.toml", base + [
+            f"materials.flaw.cohesion={1.2e6 * f}", f"materials.flaw.tensile_strength={1.1e6 * f}",
+            f"test.normal_stress={1e6 * f}", f"test.shear_velocity_reference_stress={1e6 * f}",
+            f"materials.rock.young_modulus={4.5e9 * f}",
+            f"materials.flaw.normal_stiffness={40e9 * f}",
+            f"materials.flaw.shear_stiffness={20e9 * f}",
+            f"materials.joint.normal_stiffness={40e9 * f}",
+            f"materials.joint.shear_stiffness={20e9 * f}",
+            f"test.shear_velocity={0.04 * math.sqrt(f)}"])
+
+    a, b = run_scene(scaled(1.0), None), run_scene(scaled(2.0), None)
+    assert a["cracks"]["tension"] + a["cracks"]["shear"] > 0  # the bridge did break
+    assert b["peak_shear_stress"] / a["peak_shear_stress"] == pytest.approx(2.0, rel=0.01)
+    # displacements do not scale: the peak at the same shear, within a few history rows
+    # (rows are 200 steps, 2 um of shear apart; 5 % of the peak's 0.6 mm is 15 rows)
+    assert b["shear_displacement_at_peak"] == pytest.approx(a["shear_displacement_at_peak"],
+                                                            rel=0.05)
