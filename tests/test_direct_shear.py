@@ -373,7 +373,7 @@ def test_every_strength_and_stiffness_doubled_doubles_the_peak():
     a, b = run_scene(scaled(1.0), None), run_scene(scaled(2.0), None)
     assert a["cracks"]["tension"] + a["cracks"]["shear"] > 0  # the bridge did break
     assert b["peak_shear_stress"] / a["peak_shear_stress"] == pytest.approx(2.0, rel=0.01)
-    # displacements do not scale: the peak at the same shear, within a few history rows
-    # (rows are 200 steps, 2 um of shear apart; 5 % of the peak's 0.6 mm is 15 rows)
+    # displacements do not scale: the peak at the same shear, within the shift of the
+    # history rows that a chunk more of consolidation makes (5 %: a few rows)
     assert b["shear_displacement_at_peak"] == pytest.approx(a["shear_displacement_at_peak"],
                                                             rel=0.05)
