@@ -146,8 +146,8 @@ def band_region(scene: Scene, outline: np.ndarray | None = None) -> np.ndarray |
     key = "tessellation.band_width"
     if t.region is not None:
         raise DfemInputError(key, bw, "cannot be combined with tessellation.region; give one")
-    if t.kind != "voronoi":
-        raise DfemInputError(key, bw, 'needs tessellation.kind = "voronoi"')
+    if t.kind == "none":
+        raise DfemInputError(key, bw, 'needs tessellation.kind = "voronoi" or "trigon"')
     outline = specimen_outline(scene) if outline is None else outline
     x0, x1 = outline[:, 0].min(), outline[:, 0].max()
     y0, y1, ys = shear_plane(scene, outline)
@@ -182,7 +182,7 @@ def outer_blocks(scene: Scene, tess: Tessellation) -> np.ndarray | None:
     from dfem.geometry.voronoi import reaches_into
 
     t = scene.tessellation
-    if t.kind != "voronoi":
+    if t.kind == "none":
         return None
     polys = [tess.block_polygon(b) for b in range(tess.block_count)]
     if t.region is not None:

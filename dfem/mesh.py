@@ -18,6 +18,7 @@ import numpy as np
 
 from dfem.blockmesh import BlockMesh, boundary_loop
 from dfem.errors import DfemInputError
+from dfem.geometry._gmsh import gmsh_session
 from dfem.geometry.tessellation import BOUNDARY, FLAW, JOINT, Tessellation
 
 
@@ -55,24 +56,6 @@ def eq7_normal_stiffness(young_modulus, poisson_ratio, dzmin, factor: float = 1.
     K = E / (3.0 * (1.0 - 2.0 * nu))
     G = E / (2.0 * (1.0 + nu))
     return factor * (K + 4.0 * G / 3.0) / np.asarray(dzmin, dtype=np.float64)
-
-
-def gmsh_session():
-    """A fresh, quiet, single-threaded (deterministic) gmsh session."""
-    import gmsh
-
-    if gmsh.isInitialized():
-        gmsh.finalize()
-    import threading
-
-    # gmsh installs a SIGINT handler, which only the main thread may do (dask workers run
-    # tasks in other threads)
-    main = threading.current_thread() is threading.main_thread()
-    gmsh.initialize(readConfigFiles=False, interruptible=main)
-    gmsh.option.setNumber("General.Terminal", 0)
-    gmsh.option.setNumber("General.NumThreads", 1)  # deterministic
-    gmsh.option.setNumber("Mesh.RandomSeed", 1)
-    return gmsh
 
 
 def mesh_tessellation(

@@ -156,7 +156,7 @@ def picture_title(scene: Scene) -> str:
         ks = [j.persistence for j in scene.joints if j.kind == "nonpersistent"]
         if ks:
             bits.append("k = " + ", ".join(f"{k:g}" for k in ks))
-    if scene.tessellation.kind == "voronoi":
+    if scene.tessellation.kind != "none":
         bits.append(f"seed {scene.tessellation.seed}")
     info = ", ".join(bits)
     if not scene.title:

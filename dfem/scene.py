@@ -61,7 +61,9 @@ class Specimen(_Strict):
 class TessellationSpec(_Strict):
     """How the specimen is cut into blocks (``[tessellation]``)."""
 
-    kind: Literal["voronoi", "none"] = "voronoi"
+    #: "voronoi" = convex Voronoi polygons; "trigon" = triangles (docs/tessellation.md,
+    #: "Trigon"); "none" = one block per region between joints
+    kind: Literal["voronoi", "trigon", "none"] = "voronoi"
     edge_length: Pos = 7.0e-3  #: requested mean polygon edge length [m]
     iterations: Annotated[int, Field(ge=0, le=10000)] = 100  #: relaxation iterations
     seed: Annotated[int, Field(ge=0)] = 1

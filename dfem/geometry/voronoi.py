@@ -62,6 +62,7 @@ from dfem.geometry._lloyd import HEX_AREA, _frame, _generators, _lloyd
 from dfem.geometry._planar import Subdivision, cycle_area
 from dfem.geometry.polygons import as_region
 from dfem.geometry.tessellation import JointSegment, Tessellation
+from dfem.geometry.trigon import trigon_lines
 
 MERGE_FRACTION = 0.2
 SLIVER_FRACTION = 0.15
@@ -69,6 +70,7 @@ MAX_BLOCKS = 400_000
 REL_EPS = 1e-9  #: geometric tolerance relative to the specimen size
 GRID = 1e-11  #: noding grid relative to the specimen size (snap rounding)
 OVERSHOOT = 1e-3  #: cut continuations overshoot by this * L (the dangle is dropped)
+TRIANGLE_AREA = 0.25 * math.sqrt(3.0)  #: area of an equilateral triangle of unit side
 
 
 def _int(value, key, lo, allowed):
@@ -265,8 +267,11 @@ def tessellate(region, edge_length, *, iterations=100, seed=1, joints=(), kind="
         Seed of ``numpy.random.default_rng``.
     joints : sequence of JointSegment
         Straight joints inside the specimen (see :mod:`dfem.geometry.joints`).
-    kind : "voronoi" or "none"
-    tess_region : optional polygon; Voronoi only inside it.
+    kind : "voronoi", "trigon" or "none"
+        "trigon": triangular blocks (:mod:`dfem.geometry.trigon`) instead of Voronoi
+        polygons; ``iterations`` is not used, and there is no clean-up (the blocks stay
+        triangles, their angles and edges bounded by construction).
+    tess_region : optional polygon; Voronoi (or trigon) only inside it.
     detail_region : optional polygon; Voronoi everywhere, but blocks with less than half of
         their area in it (:func:`reaches_into`) are merged into whole blocks (module
         docstring).
@@ -292,20 +297,21 @@ def tessellate(region, edge_length, *, iterations=100, seed=1, joints=(), kind="
                              f"must be > 0 and <= {small:g} (smaller side of the specimen)")
     iterations = _int(iterations, "tessellation.iterations", 0, "must be an integer >= 0")
     seed = _int(seed, "tessellation.seed", 0, "must be an integer >= 0")
-    if kind not in ("voronoi", "none"):
-        raise DfemInputError("tessellation.kind", kind, "must be 'voronoi' or 'none'")
+    if kind not in ("voronoi", "trigon", "none"):
+        raise DfemInputError("tessellation.kind", kind, "must be 'voronoi', 'trigon' or 'none'")
     mf = _fraction(merge_fraction, "tessellation.merge_fraction", 0.5)
     sf = _fraction(sliver_fraction, "tessellation.sliver_fraction", 1.0)
     joints = _check_joints(list(joints), reg, eps)
     D = reg
-    if tess_region is not None and kind == "voronoi":
+    if tess_region is not None and kind != "none":
         _, T = as_region(tess_region, key="tessellation.region")
         D = shapely.intersection(reg, T)
         if D.geom_type != "Polygon" or D.area <= 1e-9 * reg.area or len(D.interiors):
             raise DfemInputError("tessellation.region", np.asarray(T.exterior.coords).tolist(),
                                  "must overlap the specimen in one simple piece of area > 0")
         D = shapely.Polygon(as_region(D)[0])
-    if reg.area > MAX_BLOCKS * HEX_AREA * L * L:  # (no division: L * L may underflow to 0)
+    cell = TRIANGLE_AREA if kind == "trigon" else HEX_AREA
+    if reg.area > MAX_BLOCKS * cell * L * L:  # (no division: L * L may underflow to 0)
         raise DfemInputError("tessellation.edge_length", edge_length,
                              f"too small: more than {MAX_BLOCKS} blocks")
     rng = np.random.default_rng(seed)
@@ -324,6 +330,11 @@ def tessellate(region, edge_length, *, iterations=100, seed=1, joints=(), kind="
         r = _ridges(P, D, L, joints)
         parts.append(r)
         owner.append(np.full(len(r), -1))
+    elif kind == "trigon":
+        r = trigon_lines(D, joints, L, rng, eps)
+        parts.append(r)
+        owner.append(np.full(len(r), -1))
+        mf = sf = 0.0  # the blocks stay triangles: their quality is set by construction
     lines = np.concatenate(parts)
     own = np.concatenate(owner)
     if joints:
@@ -335,7 +346,7 @@ def tessellate(region, edge_length, *, iterations=100, seed=1, joints=(), kind="
         sub.collapse_short(mf * L)
     if sf > 0:
         sub.merge_slivers(sf * L * L, sf * L)
-    if detail_region is not None and kind == "voronoi":
+    if detail_region is not None and kind != "none":
         fids = sorted(sub.faces)
         reach = reaches_into([sub.xy[sub.faces[f]] for f in fids], detail_region)
         out = [f for f, r in zip(fids, reach, strict=True) if not r]
