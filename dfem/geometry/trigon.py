@@ -22,7 +22,7 @@ choice of construction and the measured numbers are in ``docs/tessellation.md``.
    then set to zero), so the result is the perturbed mesh where it is good and gmsh's
    own mesh where it is not.
 
-The triangle edges are returned as linework; :func:`dfem.geometry.voronoi.tessellate`
+The inner triangle edges are returned as linework; :func:`dfem.geometry.voronoi.tessellate`
 nodes and polygonizes them with the outline and the joints exactly as it does the
 Voronoi ridges, so the joints, joint tips, ``tess_region`` and the band model work the
 same way for both kinds.
@@ -39,7 +39,7 @@ from dfem.geometry._gmsh import gmsh_session
 
 #: gmsh target size / requested mean edge length: gmsh's frontal triangles come out shorter
 #: than the target (docs/tessellation.md, measured ratio)
-SIZE_FACTOR = 1.15
+SIZE_FACTOR = 1.12
 #: standard deviation of the log of the target size (the random size field)
 SIZE_VARIATION = 0.15
 #: plane waves in the size field, and their wavelength / L
@@ -87,8 +87,9 @@ def _gmsh_triangles(D: shapely.Polygon, pieces: list[np.ndarray], size):
     """gmsh triangulation of ``D`` with the straight ``pieces`` (2, 2) as constraints and
     the target size ``size(x, y)`` [m].
 
-    Returns nodes (n, 2), CCW triangles (m, 3), and per node the unit direction it may
-    slide along (zero: fixed point; nan: interior, free).
+    Returns nodes (n, 2), CCW triangles (m, 3), per node the unit direction it may slide
+    along (zero: fixed point; nan: interior, free) and the edges (k, 2) that lie on the
+    outline or on a joint (gmsh's line elements).
     """
     gmsh = gmsh_session()
     try:
@@ -120,6 +121,7 @@ def _gmsh_triangles(D: shapely.Polygon, pieces: list[np.ndarray], size):
         index = np.full(int(tags.max()) + 1, -1, dtype=np.int64)
         index[tags] = np.arange(len(tags))
         slide = np.full((len(P), 2), np.nan)
+        on_curve = []
         for _, tag in gmsh.model.getEntities(0):
             nt, _, _ = gmsh.model.mesh.getNodes(0, tag)
             slide[index[nt.astype(np.int64)]] = 0.0
@@ -129,6 +131,8 @@ def _gmsh_triangles(D: shapely.Polygon, pieces: list[np.ndarray], size):
             p0, p1 = (np.array(gmsh.model.getValue(0, t, [])[:2]) for t in ends)
             d = (p1 - p0) / float(np.hypot(*(p1 - p0)))
             slide[index[nt.astype(np.int64)]] = d
+            et, _, en = gmsh.model.mesh.getElements(1, tag)
+            on_curve.append(index[np.asarray(en[0], dtype=np.int64)].reshape(-1, 2))
         tris = []
         for _, tag in gmsh.model.getEntities(2):
             et, _, en = gmsh.model.mesh.getElements(2, tag)
@@ -141,18 +145,24 @@ def _gmsh_triangles(D: shapely.Polygon, pieces: list[np.ndarray], size):
     A, B, C = P[T[:, 0]], P[T[:, 1]], P[T[:, 2]]
     cw = (B[:, 0] - A[:, 0]) * (C[:, 1] - A[:, 1]) - (B[:, 1] - A[:, 1]) * (C[:, 0] - A[:, 0]) < 0
     T[cw] = T[cw][:, ::-1]
-    return P, T, slide
+    on_curve = np.sort(np.vstack(on_curve), axis=1) if on_curve else np.zeros((0, 2), np.int64)
+    return P, T, slide, on_curve
 
 
-def perturb(P: np.ndarray, T: np.ndarray, slide: np.ndarray, L: float, rng) -> np.ndarray:
-    """Randomly moved node positions (steps 2-3 of the module docstring)."""
-    n = len(P)
+def displacements(slide: np.ndarray, L: float, rng) -> np.ndarray:
+    """The random node displacements (n, 2) before the repair (step 2 of the docstring)."""
+    n = len(slide)
     r = PERTURBATION * L * np.sqrt(rng.uniform(size=n))  # uniform in the disc
     th = rng.uniform(0.0, 2.0 * math.pi, size=n)
     t = rng.uniform(-1.0, 1.0, size=n) * PERTURBATION * L
     free = np.isnan(slide[:, 0])
-    d = np.where(free[:, None], np.column_stack([r * np.cos(th), r * np.sin(th)]),
-                 t[:, None] * np.nan_to_num(slide))
+    return np.where(free[:, None], np.column_stack([r * np.cos(th), r * np.sin(th)]),
+                    t[:, None] * np.nan_to_num(slide))
+
+
+def perturb(P: np.ndarray, T: np.ndarray, slide: np.ndarray, L: float, rng) -> np.ndarray:
+    """Randomly moved node positions (steps 2-3 of the module docstring)."""
+    d = displacements(slide, L, rng)
     for _ in range(REPAIR_ROUNDS):
         bad = ~_triangles_ok(P + d, T, L)
         if not bad.any():
@@ -171,8 +181,13 @@ def trigon_lines(D: shapely.Polygon, joints, L: float, rng, eps: float) -> np.nd
             if g.geom_type == "LineString" and g.length > eps:
                 c = np.asarray(g.coords)
                 pieces.append(np.array([c[0], c[-1]]))
-    P, T, slide = _gmsh_triangles(D, pieces, size_field(L, rng))
+    P, T, slide, on_curve = _gmsh_triangles(D, pieces, size_field(L, rng))
     Q = perturb(P, T, slide, L, rng)
     E = np.unique(np.sort(np.concatenate([T[:, [0, 1]], T[:, [1, 2]], T[:, [2, 0]]]),
                           axis=1), axis=0)
+    # the edges on the outline and on the joints are left out: those lines are in the
+    # linework already, and a nearly collinear copy of a slanted line can be noded into a
+    # spurious crossing; the inner edges end on them exactly at the (slid) nodes
+    n = len(Q)
+    E = E[~np.isin(E[:, 0] * n + E[:, 1], on_curve[:, 0] * n + on_curve[:, 1])]
     return shapely.linestrings(np.stack([Q[E[:, 0]], Q[E[:, 1]]], axis=1))
