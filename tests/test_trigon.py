@@ -450,8 +450,11 @@ def test_short_direct_shear_on_trigon_runs(tmp_path):
     sc = load_scene(SCENE, ['tessellation.kind="trigon"', "test.max_shear_displacement=2e-4",
                             "solver.threads=1", "output.vtu_every=0"])
     res = run_scene(sc, tmp_path, progress=False, pictures=False)
+    print(f"short trigon direct shear: {res['blocks']} blocks, tau at 0.2 mm "
+          f"{res['peak_shear_stress'] / 1e6:.3f} MPa, energy balance "
+          f"{res['energy_balance_error']:.1e}")
     assert res["blocks"] > 150
     # 0.2 mm of shear on the bonded specimen: the stress builds up well above zero (about
-    # 0.3 MPa measured; 0.1 MPa only says the box carries load), and the energy books close
+    # 0.25 MPa measured; 0.1 MPa only says the box carries load), and the energy books close
     assert res["peak_shear_stress"] > 0.1e6
     assert np.isfinite(res["energy_balance_error"]) and res["energy_balance_error"] < 1e-3
