@@ -206,6 +206,14 @@ def test_band_model_keeps_the_full_trigon_blocks():
     # the default band ("voronoi" outside: the blocks kept, zoned 4x coarser) meshes
     m = mesh_scene(load_scene(SCENE, [*base, "tessellation.band_width=0.025"]))
     assert m.mesh.block_count == full_t.block_count
+    # "coarse": outer triangles merged in groups into bonded polygons; "rigid": all kept
+    for outer, fewer in (("coarse", True), ("rigid", False)):
+        sc = load_scene(SCENE, [*base, "tessellation.band_width=0.025",
+                                f'tessellation.outer="{outer}"'])
+        t = tessellate_scene(sc)
+        assert_tiling(t)
+        assert (t.block_count < full_t.block_count) == fewer
+        assert mesh_scene(sc).mesh.block_count == t.block_count
 
 
 def test_bad_kind_and_band_without_blocks():

@@ -1,4 +1,5 @@
-"""Geometry stage: specimen outlines, joints and the Voronoi tessellation into blocks."""
+"""Geometry stage: specimen outlines, joints and the tessellation into blocks (Voronoi
+polygons or Trigon triangles)."""
 
 from dfem.geometry.joints import joint_set, nonpersistent, segment
 from dfem.geometry.polygons import disc, polygon, rectangle

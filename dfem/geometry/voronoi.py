@@ -36,9 +36,13 @@ Algorithm (see ``docs/tessellation.md`` for the measured numbers)
    block starting at its smallest vertex index, edges sorted: arrays are deterministic.
 
 ``kind="none"``: no Voronoi; every region between joints (after the tip continuations) is
-one block. ``tess_region``: Voronoi only inside that polygon (its outline becomes FLAW
-edges); every connected piece of the specimen outside it (cut by joints) is one block. A
-piece that would enclose the tessellated region is split by two horizontal FLAW cuts.
+one block. ``kind="trigon"``: the Voronoi ridges of steps 1-3 are replaced by the inner
+edges of a triangulation (:mod:`dfem.geometry.trigon`) and step 5 is skipped; everything
+else, including ``tess_region`` and ``detail_region``, is the same.
+
+``tess_region``: Voronoi only inside that polygon (its outline becomes FLAW edges); every
+connected piece of the specimen outside it (cut by joints) is one block. A piece that would
+enclose the tessellated region is split by two horizontal FLAW cuts.
 
 ``detail_region`` (the band model): Voronoi in the whole specimen as usual, then every block
 with less than half of its area inside that polygon is merged with its neighbours outside
