@@ -78,7 +78,7 @@ segment = st.fixed_dictionaries({
 
 @FUZZ
 @given(joints=st.lists(st.one_of(joint, segment), max_size=3), seed=st.integers(0, 1000),
-       kind=st.sampled_from(["voronoi", "none"]))
+       kind=st.sampled_from(["voronoi", "trigon", "none"]))
 def test_random_joints(joints, seed, kind):
     data = {"specimen": {"shape": "rectangle", "width": 0.1, "height": 0.05},
             "tessellation": {"kind": kind, "edge_length": 0.012, "iterations": 5, "seed": seed},

@@ -413,10 +413,10 @@ def _incline(kind):
 @pytest.mark.parametrize("kind", [
     "voronoi",
     pytest.param("trigon", marks=pytest.mark.xfail(strict=True, reason=(
-        "measured +1.6 % too fast on this trigon body (+1.2 to +4.0 % for 10-20 mm blocks, "
-        "zones 10-25 mm, flaw kn 2e10-2e11), +0.2 % on the Voronoi body, 1e-6 on one "
-        "block; the Voronoi body too is +1.4 % off with flaws half as stiff: the undamped "
-        "vibration of a body of many bonded blocks biases the fit (docs/verification.md)"))),
+        "measured +1.6 % too fast on this trigon body (+0.5 to +4.0 % for 10-20 mm blocks, "
+        "zones 10-25 mm, flaw kn 1e10-2e11: benchmarks/trigon_incline.py), +0.2 % on the "
+        "Voronoi body, 1e-6 on one block; the Voronoi body too is +1.4 % off with flaws half "
+        "as stiff: the base slides at less than its friction (docs/verification.md)"))),
 ])
 def test_bonded_body_slides_down_an_incline(kind):
     """40 deg, friction 30 deg on the base, undamped after settling the normal load: the

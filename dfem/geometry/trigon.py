@@ -10,8 +10,10 @@ choice of construction and the measured numbers are in ``docs/tessellation.md``.
    ``SIZE_FACTOR * L * exp(SIZE_VARIATION * f(x, y))`` with ``f`` a sum of ``WAVES``
    plane waves of wavelength ``WAVELENGTH * L``, random directions and phases, scaled to
    unit variance; so the triangles, their number and their connectivity change with the
-   seed. gmsh runs single-threaded with a fixed seed of its own: the same input gives the
-   same triangles.
+   seed. At a tight spot (a geometric point closer than ``TIGHT`` x the size to a line not
+   connected to it) the size is capped so that the triangles grade down to that distance.
+   gmsh runs single-threaded with a fixed seed of its own: the same input gives the same
+   triangles.
 2. **Random perturbation** (the same generator, one draw per node in gmsh node order):
    interior nodes move uniformly in a disc of radius ``PERTURBATION * L``,
    nodes on an outline edge or a joint slide along that straight line by up to the same
@@ -83,6 +85,50 @@ def size_field(L: float, rng):
     return h
 
 
+#: a point closer than this * the target size to a line not connected to it is a tight spot
+#: (at half the size gmsh's own triangles are still good: a faceted disc's next facet but
+#: one, a facet length away, is not one)
+TIGHT = 0.5
+#: growth of the size away from a tight spot (size / distance): the triangles next to a
+#: joint tip close to another line grow by about half their size per layer
+GRADING = 0.5
+
+
+def _feature_points(gmsh, size) -> np.ndarray:
+    """(k, 3) rows (x, y, d) of the geometric points that are closer than TIGHT x the target
+    size to a curve that does not touch any of their own curves (a joint tip near another joint or
+    near the outline); d is that distance. The size field is capped there
+    (:func:`_graded`), so the triangles between the point and the line are about d small
+    instead of slivers. (The neighbours' curves are left out: they meet the point's own
+    curves at an angle, which a smaller size does not widen.)"""
+    curves = []
+    for _, tag in gmsh.model.getEntities(1):
+        ends = [t for _, t in gmsh.model.getBoundary([(1, tag)], oriented=False)]
+        curves.append((set(ends), shapely.LineString(
+            [gmsh.model.getValue(0, t, [])[:2] for t in ends])))
+    out = []
+    for _, tag in gmsh.model.getEntities(0):
+        x, y = gmsh.model.getValue(0, tag, [])[:2]
+        p = shapely.Point(x, y)
+        star = set().union(*(ends for ends, _ in curves if tag in ends))
+        d = min((ln.distance(p) for ends, ln in curves if not ends & star), default=math.inf)
+        if d < TIGHT * size(x, y):
+            out.append((x, y, d))
+    return np.array(out, dtype=float).reshape(-1, 3)
+
+
+def _graded(size, feats: np.ndarray):
+    """``size`` capped by d + GRADING * distance around every feature point."""
+    if not len(feats):
+        return size
+
+    def h(x, y):
+        cap = feats[:, 2] + GRADING * np.hypot(feats[:, 0] - x, feats[:, 1] - y)
+        return min(size(x, y), float(cap.min()))
+
+    return h
+
+
 def _gmsh_triangles(D: shapely.Polygon, pieces: list[np.ndarray], size):
     """gmsh triangulation of ``D`` with the straight ``pieces`` (2, 2) as constraints and
     the target size ``size(x, y)`` [m].
@@ -108,8 +154,9 @@ def _gmsh_triangles(D: shapely.Polygon, pieces: list[np.ndarray], size):
         if cuts:
             occ.fragment([(2, surf)], cuts)
         occ.synchronize()
+        h = _graded(size, _feature_points(gmsh, size))
         gmsh.option.setNumber("Mesh.Algorithm", 6)  # Frontal-Delaunay: the best angles
-        gmsh.model.mesh.setSizeCallback(lambda dim, tag, x, y, z, lc: size(x, y))
+        gmsh.model.mesh.setSizeCallback(lambda dim, tag, x, y, z, lc: h(x, y))
         gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)  # the callback alone sets it
         gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
         gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)

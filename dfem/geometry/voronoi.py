@@ -175,8 +175,12 @@ def _ray_hit(tree, geoms, tip, d, exclude, reach, min_dist):
     return None
 
 
-def _continuations(lines, owner, joints, L, size):
-    """FLAW cuts that continue each joint end along its line to the next linework."""
+def _continuations(lines, owner, joints, L, size, corners=None):
+    """FLAW cuts that continue each joint end along its line to the next linework.
+
+    Ends covered by the polygon ``corners`` are skipped: there (the trigon kind's
+    triangulated domain) every joint end is a corner of the linework already, and a cut
+    would only overlap the triangle edge that may continue the joint."""
     tree = shapely.STRtree(lines)
     own = np.asarray(owner)
     out = []
@@ -184,6 +188,8 @@ def _continuations(lines, owner, joints, L, size):
         a, b = np.array(js.start), np.array(js.end)
         d = (b - a) / float(np.hypot(*(b - a)))
         for tip, dirn in ((a, -d), (b, d)):
+            if corners is not None and corners.covers(shapely.Point(tip)):
+                continue
             hit = _ray_hit(tree, lines, tip, dirn, np.flatnonzero(own == j),
                            (3 * L, 4 * size), -1.0)
             if hit is None:
@@ -342,7 +348,8 @@ def tessellate(region, edge_length, *, iterations=100, seed=1, joints=(), kind="
     lines = np.concatenate(parts)
     own = np.concatenate(owner)
     if joints:
-        cont = _continuations(lines, own, joints, L, size)
+        corners = D.buffer(eps, join_style="mitre") if kind == "trigon" else None
+        cont = _continuations(lines, own, joints, L, size, corners)
         lines = np.concatenate([lines, np.array(cont, dtype=object)])
     verts, faces = _faces(lines, reg, L, eps, size)
     sub = Subdivision(verts, faces, reg_xy, joints, L, eps)
