@@ -47,9 +47,9 @@ SIZE_VARIATION = 0.15
 #: plane waves in the size field, and their wavelength / L
 WAVES = 8
 WAVELENGTH = 3.0
-#: largest random node displacement / L. 0.25 L turns the near-equilateral frontal mesh
-#: into a random one (edge directions spread by about +-15 deg) while the repair below
-#: rarely has to act (docs/tessellation.md)
+#: largest random node displacement / L: a quarter of an edge moves the nodes far enough to
+#: make the frontal mesh's near-equilateral triangles irregular; the repair below keeps the
+#: angle and edge bounds (the raw perturbation breaks them on some seeds, tested)
 PERTURBATION = 0.25
 #: smallest interior angle [deg] of a triangle after the perturbation
 MIN_ANGLE_DEG = 25.0
@@ -85,9 +85,9 @@ def size_field(L: float, rng):
     return h
 
 
-#: a point closer than this * the target size to a line not connected to it is a tight spot
-#: (at half the size gmsh's own triangles are still good: a faceted disc's next facet but
-#: one, a facet length away, is not one)
+#: a point closer than this * the target size to a line not connected to it is a tight spot;
+#: at half, no point of the test outlines is one (a disc's nearest unconnected facet is two
+#: facets of <= 0.5 L away), so their meshes are the field's alone
 TIGHT = 0.5
 #: growth of the size away from a tight spot (size / distance): the triangles next to a
 #: joint tip close to another line grow by about half their size per layer
