@@ -86,8 +86,8 @@ def size_field(L: float, rng):
 
 
 #: a point closer than this * the target size to a line not connected to it is a tight spot;
-#: at half, no point of the test outlines is one (a disc's nearest unconnected facet is two
-#: facets of <= 0.5 L away), so their meshes are the field's alone
+#: at half, the rectangles and the 50 mm disc at 4 and 7 mm have none (their tessellations are
+#: those of the field alone, compared bit for bit), a joint tip 0.1 L from another joint has
 TIGHT = 0.5
 #: growth of the size away from a tight spot (size / distance): the triangles next to a
 #: joint tip close to another line grow by about half their size per layer
