@@ -8,16 +8,19 @@ of the specimen's smaller side; the same configurations for both kinds.
 
 from __future__ import annotations
 
+import math
 import sys
 from pathlib import Path
 
 import numpy as np
+import shapely
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from dfem.errors import DfemInputError  # noqa: E402
 from dfem.geometry import (  # noqa: E402
+    JOINT,
     disc,
     joint_set,
     nonpersistent,
@@ -49,11 +52,20 @@ def configurations(rng):
 
 def main() -> None:
     res = {"voronoi": [], "trigon": []}
+    exact = {"voronoi": 0, "trigon": 0}
     for region, L, js, seed in configurations(np.random.default_rng(123)):
+        area = shapely.Polygon(region).area
+        req = sum(math.dist(j.start, j.end) for j in js)
         for kind in res:
-            q = tessellation_quality(tessellate(region, L, kind=kind, seed=seed, joints=js,
-                                                iterations=5))
+            t = tessellate(region, L, kind=kind, seed=seed, joints=js, iterations=5)
+            q = tessellation_quality(t)
             res[kind].append((q["min_angle_deg"], q["min_edge_ratio"]))
+            jl = float(t.edge_lengths()[t.edge_kind == JOINT].sum())
+            # the tiling test's tolerances (tests/test_geometry.py): round-off only
+            exact[kind] += (abs(t.block_areas().sum() - area) <= 1e-12 * area
+                            and abs(jl - req) <= 1e-9 * max(req, 1e-12))
+    print("blocks' areas sum to the outline and the joint lengths are exact in",
+          ", ".join(f"{exact[k]} {k}" for k in res), "cases")
     print("| kind | cases | min angle < 20 deg | min angle 10 / 25 / 50 % quantiles [deg] | "
           "min edge < 0.1 L | median min edge / L |")
     print("|---|---|---|---|---|---|")
