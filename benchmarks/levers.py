@@ -40,6 +40,9 @@ SETUPS = {
     "rising": {"test.shear_box": "rising"},
     "trigon": {"tessellation.kind": "trigon"},
     "trigon_rising": {"tessellation.kind": "trigon", "test.shear_box": "rising"},
+    # the flaws only in a band of 0.3 H about the shear plane, whole elastic blocks outside
+    # (an encapsulated specimen whose damage is confined to the band)
+    "band_whole": {"tessellation.band_width": 0.015, "tessellation.outer": "whole"},
     "softening": {"materials.flaw.softening": "linear",
                   "materials.flaw.fracture_energy_tension": 30.0,
                   "materials.flaw.fracture_energy_shear": 75.0},
