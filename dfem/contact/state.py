@@ -152,14 +152,21 @@ class Contacts:
                 kn, ks = law.stiffness(mod / r["dzmin"][k])
                 rows.append((r["node"][k], r["side"][k], r["edge"][k], index[name],
                              r["aperture"][k], kn, ks, r["half_len"][k], r["weight"][k]))
-        # node home material/stiffness for contacts created later
+        # node home material/stiffness for contacts created later: columns 0-2 the node's
+        # (its first interface's), 3-5 and 6-8 those of the interface its backward / forward
+        # side lies on (material -1: none). A new contact that carries one side takes that
+        # side's: at a node where a flaw meets a joint, the side along the joint is the
+        # joint's, whichever interface the node's first row came from
         nn = model.node_count
-        home = np.full((nn, 3), np.nan)
-        home[:, 0] = -1
+        home = np.full((nn, 9), np.nan)
+        home[:, [0, 3, 6]] = -1
         dlaw = law_list[index[default_material]]
-        for node, _s, _e, mat, _a, kn, ks, _h, _w in rows:
+        for node, side, _e, mat, _a, kn, ks, _h, _w in rows:
             if home[node, 0] < 0:
-                home[node] = (mat, kn, ks)
+                home[node, :3] = (mat, kn, ks)
+            c0 = 3 * int(side)
+            if home[node, c0] < 0:
+                home[node, c0:c0 + 3] = (mat, kn, ks)
         bn = et["bnodes"]
         for i in bn:
             if home[i, 0] >= 0:
@@ -167,14 +174,14 @@ class Contacts:
             b = eb[et["node_fwd"][i]]
             dz = min(edz[et["node_fwd"][i]], edz[et["node_bwd"][i]])
             kn, ks = dlaw.stiffness(bmod[b] / dz if np.isfinite(dz) else math.nan)
-            home[i] = (-1, kn, ks)
+            home[i, :3] = (-1, kn, ks)
         bad = ~np.isfinite(home[bn, 1])
         if np.any(bad):
-            ok = home[bn[~bad], 1:]
+            ok = home[bn[~bad], 1:3]
             fill = np.median(ok, axis=0) if len(ok) else None
             require(fill is not None, f"materials.{dlaw.name}.normal_stiffness", "auto",
                     "a number [Pa/m]: no deformable block to take Eq. (7) from")
-            home[bn[bad], 1:] = fill
+            home[bn[bad], 1:3] = fill
 
         med = float(np.median(et["edge_len0"])) if len(et["edge_len0"]) else 1.0
         skin = SKIN_FRACTION * med if skin is None else float(skin)
@@ -354,7 +361,8 @@ class Contacts:
             et = self.et
             bn = et["bnodes"]
             L = 0.5 * (et["edge_len0"][et["node_fwd"][bn]] + et["edge_len0"][et["node_bwd"][bn]])
-            kmax = np.max(self.node_home[bn, 1:], axis=1)
+            # the node's own stiffness and its sides' (a new contact may take either)
+            kmax = np.nanmax(self.node_home[bn][:, [1, 2, 4, 5, 7, 8]], axis=1)
             rig = self.block_rigid[self.node_block[bn]] != 0
             pot = np.where(rig, 0.0, 4.0 * kmax * L)
             k[bn] = np.maximum(k[bn], pot)

@@ -25,8 +25,9 @@ import numpy as np
 from dfem.errors import DfemInputError
 
 FORMAT = "dfem-checkpoint"
-#: 2: the servo table gained the PI state and the constant-stiffness target (8 columns)
-VERSION = 2
+#: 2: the servo table gained the PI state and the constant-stiffness target (8 columns);
+#: 3: Contacts.node_home gained the home of each node side (9 columns)
+VERSION = 3
 KEEP = 2  #: checkpoints kept in the folder
 SUBDIR = "checkpoints"
 

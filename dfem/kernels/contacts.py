@@ -69,6 +69,10 @@ VERTEX_FRAC = 0.1
 #: shear specimen's boundary edges): a penetrating point passes to the neighbouring edge
 #: only when it is less deep behind that one by more than this
 EXIT_MARGIN = 0.005
+#: :func:`exit_switch` never hands a point to an edge whose face-to-face alignment with
+#: the node's own carried sides, -(d . t), is below that of its current edge by more than
+#: this (the margin of :func:`vertex_switch`'s preference, the other way round)
+EXIT_FACE_MARGIN = 0.1
 #: a point at distance t from the nearer vertex and depth h behind its edge is less deep
 #: behind the neighbouring edge (interior angle theta) only if t < h cot(theta / 2); the
 #: corner exit is tried within t <= EXIT_REACH h, i.e. for every corner blunter than
@@ -160,6 +164,32 @@ def track_edge_from(x, y, e, s, tx, ty, ln, edge_nodes, edge_next, edge_prev, no
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def _side_direction(i, sides, node_x, edge_nodes, node_bwd, node_fwd):
+    """(dx, dy, ok): the unit mean tangent of node ``i``'s own boundary sides that its
+    contact carries (``sides`` bits; 0: both), ok False when they cancel. An edge of another
+    block faces those sides squarely when its tangent is antiparallel: -(d . t) = 1."""
+    dx = 0.0
+    dy = 0.0
+    for b in range(2):
+        if sides != 0 and not (sides >> b) & 1:
+            continue
+        se = node_bwd[i] if b == 0 else node_fwd[i]
+        if se < 0:
+            continue
+        p = edge_nodes[se, 0]
+        q = edge_nodes[se, 1]
+        ux = node_x[q, 0] - node_x[p, 0]
+        uy = node_x[q, 1] - node_x[p, 1]
+        inv = 1.0 / np.sqrt(ux * ux + uy * uy)
+        dx += ux * inv
+        dy += uy * inv
+    dn = np.sqrt(dx * dx + dy * dy)
+    if dn == 0.0:
+        return 0.0, 0.0, False
+    return dx / dn, dy / dn, True
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def vertex_switch(i, x, y, e, s, tx, ty, sides, node_x, edge_nodes, edge_next, edge_prev,
                   node_bwd, node_fwd):
     """At a vertex of the target, pick the edge that faces the node's own boundary.
@@ -178,26 +208,9 @@ def vertex_switch(i, x, y, e, s, tx, ty, sides, node_x, edge_nodes, edge_next, e
     gap2 = _gap(x, y, node_x[p, 0], node_x[p, 1], tx2, ty2)
     if gap2 < -VERTEX_FRAC * ln2:
         return e
-    dx = 0.0
-    dy = 0.0
-    for b in range(2):
-        if sides != 0 and not (sides >> b) & 1:
-            continue
-        se = node_bwd[i] if b == 0 else node_fwd[i]
-        if se < 0:
-            continue
-        p = edge_nodes[se, 0]
-        q = edge_nodes[se, 1]
-        ux = node_x[q, 0] - node_x[p, 0]
-        uy = node_x[q, 1] - node_x[p, 1]
-        inv = 1.0 / np.sqrt(ux * ux + uy * uy)
-        dx += ux * inv
-        dy += uy * inv
-    dn = np.sqrt(dx * dx + dy * dy)
-    if dn == 0.0:
+    dx, dy, ok = _side_direction(i, sides, node_x, edge_nodes, node_bwd, node_fwd)
+    if not ok:
         return e
-    dx /= dn
-    dy /= dn
     a1 = -(dx * tx + dy * ty)
     a2 = -(dx * tx2 + dy * ty2)
     if a2 < a1 + 0.1:
@@ -206,7 +219,8 @@ def vertex_switch(i, x, y, e, s, tx, ty, sides, node_x, edge_nodes, edge_next, e
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def exit_switch(x, y, e, s, gap, ln, node_x, edge_nodes, edge_next, edge_prev):
+def exit_switch(i, x, y, e, s, tx, ty, gap, ln, sides, node_x, edge_nodes, edge_next,
+                edge_prev, node_bwd, node_fwd):
     """Inside a corner of the target, take the edge the node is nearest to leaving by.
 
     A node behind its edge (penetrating) that is also behind the neighbouring edge at the
@@ -216,7 +230,14 @@ def exit_switch(x, y, e, s, gap, ln, node_x, edge_nodes, edge_next, edge_prev):
     (a Voronoi vertex on a joint) instead of catching on its flank. The margin keeps a node
     at a loaded corner (deeper behind the face it rests on than behind the side face only
     by the elastic overlap of a few um) on its face, and a node on the bisector from
-    switching back and forth. Returns the edge to use.
+    switching back and forth. Nor does a node pass to a neighbour that faces its own
+    carried sides less squarely than its edge does (``EXIT_FACE_MARGIN``): a node that sank
+    into the face it slides on by its contact's elastic overlap (sigma_n / k_n, 40-100 um
+    on a joint at 2-5 MPa and 50 GPa/m), within that distance of the face's corner, is less
+    deep behind the side face there, and handed to it would push the two blocks apart
+    sideways: the corners at a persistent joint's ends, and each flaw that meets the joint,
+    then held the sliding half back by up to 3.6 % of its friction until the slip exceeded
+    the overlap (docs/theory.md 10.4, "Snags at the joint's ends"). Returns the edge to use.
 
     Called by :func:`contact_one` only for an unbonded point that penetrates (``gap`` < 0)
     and lies within ``EXIT_REACH`` x its depth of the nearer vertex.
@@ -227,9 +248,17 @@ def exit_switch(x, y, e, s, gap, ln, node_x, edge_nodes, edge_next, edge_prev):
         return e
     p2 = edge_nodes[en, 0]
     gap2 = _gap(x, y, node_x[p2, 0], node_x[p2, 1], tx2, ty2)
-    if gap2 < 0.0 and -gap2 < -gap - EXIT_MARGIN * ln:
-        return en
-    return e
+    if not (gap2 < 0.0 and -gap2 < -gap - EXIT_MARGIN * ln):
+        return e
+    # never to an edge that faces the node's own boundary less squarely than its own edge
+    # (EXIT_FACE_MARGIN): a node that sank into a face it slides on, near the face's
+    # corner, is less deep behind the side face there only by the elastic overlap of its
+    # contact; handed to it, it would push the blocks apart sideways (a snag at the ends
+    # of a persistent joint and at every flaw that meets it, docs/theory.md 10.4)
+    dx, dy, ok = _side_direction(i, sides, node_x, edge_nodes, node_bwd, node_fwd)
+    if ok and -(dx * tx2 + dy * ty2) < -(dx * tx + dy * ty) - EXIT_FACE_MARGIN:
+        return e
+    return en
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -327,7 +356,8 @@ def contact_one_from(c, s0, tx0, ty0, ln0, gap0, dus0, pre, node_x, node_v, edge
     # inside a corner (exit_switch), tried only where it can apply: most points are far
     # from a vertex compared with their depth
     if bonded0 == 0 and gap < 0.0 and min(s, 1.0 - s) * ln <= EXIT_REACH * -gap:
-        e2 = exit_switch(x, y, e, s, gap, ln, node_x, edge_nodes, edge_next, edge_prev)
+        e2 = exit_switch(i, x, y, e, s, tx, ty, gap, ln, cside[c], node_x, edge_nodes,
+                         edge_next, edge_prev, node_bwd, node_fwd)
         if e2 != e:
             e, s, beyond, tx, ty, ln = track_edge(x, y, e2, edge_nodes, edge_next, edge_prev,
                                                   node_x, 0)
@@ -825,8 +855,10 @@ def detect(node_x, bnodes, node_block, node_bwd, node_fwd, edge_nodes, edge_bloc
     not yet carried by an existing contact of that node; an existing unbonded contact whose
     edge is farther than the candidate of another block passes to that block.
 
-    New contacts take, from ``node_home`` (n, 3) = (material, kn, ks [Pa/m]) of their node,
-    the material (``default_mat`` if < 0) and stiffness, and the residual friction
+    New contacts take, from ``node_home`` (n, 9) = (material, kn, ks [Pa/m]) of their node
+    and of its backward and forward sides (:meth:`dfem.contact.Contacts.build`; a contact
+    that carries one side takes that side's where it lies on an interface), the material
+    (``default_mat`` if < 0) and stiffness, and the residual friction
     ``mat_params[mat, 5]`` (``mat_params`` (nm, 6) = kn, ks, c, tan phi, T, tan phi_r).
     Returns the new count, or -1 if the capacity is too small (rows past ``n`` are scratch).
     """
@@ -1042,7 +1074,12 @@ def _new_contact(m, i, e, free, s, g, bi, node_home, default_mat, block_mat, edg
                  cs, cm, cside, cfo):
     """Write a new unbonded contact of node ``i`` on edge ``e`` carrying sides ``free`` into
     row ``m`` (xi ``s``, gap ``g``); returns m + 1."""
-    mat = int(node_home[i, 0])
+    # the material and stiffness of the one side it carries, if that side lies on an
+    # interface; else the node's (Contacts.build, node_home)
+    h = 0
+    if (free == 1 or free == 2) and node_home[i, 3 * free] >= 0:
+        h = 3 * free
+    mat = int(node_home[i, h])
     if mat < 0:
         mat = default_mat
     # a block with its own contact material (e.g. frictionless shear-box walls) gives it
@@ -1051,8 +1088,8 @@ def _new_contact(m, i, e, free, s, g, bi, node_home, default_mat, block_mat, edg
         mat = block_mat[edge_block[e]]
     elif block_mat[bi] >= 0:
         mat = block_mat[bi]
-    kn = node_home[i, 1]
-    ksh = node_home[i, 2]
+    kn = node_home[i, h + 1]
+    ksh = node_home[i, h + 2]
     lw = _side_lw(i, free, e, node_block, edge_block, block_rigid, node_bwd, node_fwd,
                   edge_len0)
     ci[m, CI_NODE] = i
