@@ -1,0 +1,121 @@
+"""A persistent frictional joint (k = 1, c = T = 0) slides at sigma_n tan(phi) without
+overshoot, on specimens of different size, aspect ratio, block size, joint friction and
+normal stress (docs/labtests.md, "A persistent joint does not overshoot").
+
+Each row's shear stress is divided by the platen's *measured* normal stress of the same row,
+so a servo lag cannot pass for a shear overshoot or hide one. The plateau is the mean of that
+ratio over the last third of the shear displacement (every run goes at least twice as far as
+the curve takes to reach it); the overshoot is the largest ratio before the plateau over the
+plateau.
+"""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dfem.run import build_test, run_test
+from dfem.scene import load_scene
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: the flaws are unbreakable and 10x Table 1's stiffness, so that the sweep measures the
+#: joint and its contacts alone. With Table 1's flaws the 3 MPa, 35 degree specimen broke
+#: 106 flaws near the wall, and the halves are so compliant (40 GPa/m flaws every 4-10 mm)
+#: that the joint's loaded ends indent and the upper half slides down them: 2.1 % (case
+#: "A" at its own stiffness, below) to 5.6 % (60 x 40 mm, 35 degrees, 3 MPa) below
+#: sigma_n tan(phi), measured; with 10x the stiffness the six cases are within 0.7 %
+STIFF_HALVES = [
+    "materials.flaw.cohesion=20e6",
+    "materials.flaw.tensile_strength=20e6",
+    "materials.flaw.normal_stiffness=400e9",
+    "materials.flaw.shear_stiffness=200e9",
+    # half the example's 0.04 m/s (still scaled with sqrt(sigma_n / 1 MPa)): stiff halves
+    # reach the friction within 15-210 um, and at 0.04 m/s the 120 x 40 mm specimen then
+    # overshot by 1.9 % at slip onset (0.15 % at 0.02 m/s), a loading-rate effect that a
+    # 2,000-step ramp of the box velocity only halved; the snags this test is about do not
+    # depend on the rate (the Table 1 case below: 3.62 % at 0.04 m/s, 3.68 % at 0.02 m/s)
+    "test.shear_velocity=0.02",
+]
+
+#: (id, width, height, block size, joint friction [deg], normal stress [Pa], zone size,
+#: shear displacement [m]); joint kn, ks 10x those of the example (400, 200 GPa/m) but for
+#: the first (500, 250 GPa/m: the stiffness ratio of the Table 1 case below)
+CASES = [
+    ("80x40_b5_phi25_1.9MPa", 0.08, 0.04, 5e-3, 25.0, 1.9e6, 2e-3, 4.5e-4, 500e9, 250e9),
+    ("100x50_b7_phi30_0.3MPa", 0.10, 0.05, 7e-3, 30.0, 0.3e6, 2.5e-3, 4.5e-4, 400e9, 200e9),
+    ("60x40_b4_phi35_3MPa", 0.06, 0.04, 4e-3, 35.0, 3.0e6, 2e-3, 4.5e-4, 400e9, 200e9),
+    ("120x40_b10_phi20_1MPa", 0.12, 0.04, 10e-3, 20.0, 1.0e6, 3e-3, 4.5e-4, 400e9, 200e9),
+    ("80x60_b6_phi40_0.7MPa", 0.08, 0.06, 6e-3, 40.0, 0.7e6, 2.5e-3, 4.5e-4, 400e9, 200e9),
+    ("100x30_b8_phi28_2.4MPa", 0.10, 0.03, 8e-3, 28.0, 2.4e6, 2.5e-3, 4.5e-4, 400e9, 200e9),
+]
+
+
+def _run(width, height, block, phi, sn, zone, dmax, kn, ks, extra=()):
+    scene = load_scene(ROOT / "examples" / "direct_shear.toml", [
+        f"specimen.width={width}",
+        f"specimen.height={height}",
+        f"tessellation.edge_length={block}",
+        "joints.0.persistence=1.0",
+        f"joints.0.y={height / 2}",
+        f"materials.joint.friction_angle={phi}",
+        f"materials.joint.normal_stiffness={kn}",
+        f"materials.joint.shear_stiffness={ks}",
+        f"test.normal_stress={sn}",
+        f"test.max_shear_displacement={dmax}",
+        f"mesh.zone_size={zone}",
+        "output.vtu_every=0",
+        "output.history_every=100",
+        "solver.threads=1",
+        *extra,
+    ])
+    lab = build_test(scene)
+    res = run_test(lab, None, progress=False, pictures=False)
+    tanphi = math.tan(math.radians(phi))
+    d = np.array([r["shear_displacement"] for r in lab.rows])
+    ratio = np.array([r["shear_stress"] / (r["normal_stress"] * tanphi) for r in lab.rows])
+    late = d >= d[-1] * 2.0 / 3.0
+    plateau = float(ratio[late].mean())
+    return {
+        "peak": res["peak_shear_stress"] / (sn * tanphi),
+        "plateau": plateau,
+        "overshoot": float(ratio[~late].max()) / plateau,
+        "cracks": sum(res["cracks"].values()),
+    }
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c[0] for c in CASES])
+def test_persistent_joint_slides_at_its_friction_without_overshoot(case):
+    """Measured (fixed kernel): peak 0.9937-1.0027 sigma_n tan(phi), plateau
+    0.9929-0.9996, overshoot at most 1.0036. Before the corner exit kept to the face it
+    slides on and joint half-edges kept the joint's material (docs/theory.md 10.4, "Snags
+    at a persistent joint's ends"), four of the six failed: peaks 1.031, 1.031, 1.111
+    and 1.033 (the first, second, fourth and sixth case)."""
+    _, *args = case
+    r = _run(*args, extra=STIFF_HALVES)
+    assert r["cracks"] == 0  # the joint alone: the halves stay intact
+    # 2 %: the tolerance asked of a persistent frictional joint; the fixed kernel is within
+    # 0.7 % on all six, the old one 3.1-11 % above on four
+    assert r["peak"] == pytest.approx(1.0, abs=0.02)
+    assert r["plateau"] == pytest.approx(1.0, abs=0.02)
+    # 2 %: no overshoot before the plateau; measured at most 0.36 % (old kernel: up to 5.3 %)
+    assert r["overshoot"] <= 1.02
+
+
+def test_table1_specimen_overshoot_is_gone():
+    """The 80 x 40 mm specimen with Table 1's flaws and the example's velocity, 5 mm blocks,
+    a 25 degree joint at 50 / 25 GPa/m, 1.9 MPa: the shear stress overshot
+    sigma_n tan(phi) by 3.6 % at 0.57 mm and then settled 1.0 % above it (the corners at
+    the joint's ends and at the flaws that meet it caught the sliding half until the slip
+    exceeded the contacts' elastic overlap, 40-100 um; the flaws' 37 degrees on joint
+    half-edges at flaw junctions lifted the plateau). Measured now: peak 0.979, plateau
+    0.978, overshoot 1.001."""
+    r = _run(0.08, 0.04, 5e-3, 25.0, 1.9e6, 2e-3, 1e-3, 50e9, 25e9)
+    # 2 %: as above; the old kernel gave 1.036 here, and 1.026 peak over plateau
+    assert r["overshoot"] <= 1.02
+    assert r["peak"] <= 1.02
+    # 3 % below: these soft halves let the upper half slide down the indented ends of the
+    # joint, which lowers the sliding stress by 2.1 % (measured; the same specimen with
+    # 10x stiffer flaws and joint gives 0.997, the first case of the sweep above 0.999)
+    assert r["peak"] >= 0.97
