@@ -22,9 +22,9 @@ ROOT = Path(__file__).resolve().parents[1]
 
 #: the flaws are unbreakable and 10x Table 1's stiffness, so that the sweep measures the
 #: joint and its contacts alone. With Table 1's flaws the 3 MPa, 35 degree specimen broke
-#: 106 flaws near the wall, and the halves are so compliant (40 GPa/m flaws every 4-10 mm)
-#: that the joint's loaded ends indent and the upper half slides down them: 2.1 % (case
-#: "A" at its own stiffness, below) to 5.6 % (60 x 40 mm, 35 degrees, 3 MPa) below
+#: 106 flaws, and the halves are so compliant (40 GPa/m flaws every 4-10 mm) that the
+#: joint's loaded ends indent and the upper half slides down them: 2.1 % (the 80 x 40 mm
+#: Table 1 case below) to 5.6 % (60 x 40 mm, 35 degrees, 3 MPa, unbreakable flaws) below
 #: sigma_n tan(phi), measured; with 10x the stiffness the six cases are within 0.7 %
 STIFF_HALVES = [
     "materials.flaw.cohesion=20e6",
@@ -32,7 +32,7 @@ STIFF_HALVES = [
     "materials.flaw.normal_stiffness=400e9",
     "materials.flaw.shear_stiffness=200e9",
     # half the example's 0.04 m/s (still scaled with sqrt(sigma_n / 1 MPa)): stiff halves
-    # reach the friction within 15-210 um, and at 0.04 m/s the 120 x 40 mm specimen then
+    # reach the friction within 14-210 um, and at 0.04 m/s the 120 x 40 mm specimen then
     # overshot by 1.9 % at slip onset (0.15 % at 0.02 m/s), a loading-rate effect that a
     # 2,000-step ramp of the box velocity only halved; the snags this test is about do not
     # depend on the rate (the Table 1 case below: 3.62 % at 0.04 m/s, 3.68 % at 0.02 m/s)
