@@ -3,7 +3,8 @@
 Run: ``.venv/bin/python benchmarks/levers.py`` (not part of ``make bench``; tens of
 minutes on two cores). Options: ``--setups fixed,rising`` (names of :data:`SETUPS`),
 ``--persistence 0,0.5``, ``--normal-stress 0.3e6,1.5e6,2.4e6``, ``--seeds 1,2``,
-``--workers 2``, ``--json PATH``; ``--markdown PATH`` prints the tables of a written JSON.
+``--workers 2``, ``--json PATH``; ``--markdown PATH`` prints the tables of a written JSON,
+``--combine A.json B.json ...`` one table of several reports side by side.
 
 Every run is the paper run's persistence scene (examples/direct_shear.toml with the
 sections 6-8 properties, :data:`dfem.labtests.paper.SERIES_30`) at persistence k and
@@ -17,6 +18,7 @@ the mean peak over the seeds at each normal stress and the seed spread.
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import tempfile
 from pathlib import Path
@@ -39,6 +41,10 @@ SETUPS = {
     "fixed": {},
     "rising": {"test.shear_box": "rising"},
     "trigon": {"tessellation.kind": "trigon"},
+    # Trigon with the flaw cohesion calibrated to the plaster's UCS of 4.1 MPa as the paper
+    # calibrated its Voronoi blocks (`dfem calibrate examples/ucs.toml --target-ucs 4.1e6
+    # --set tessellation.kind='"trigon"'`: 1.44584 MPa, UCS 4.107 MPa)
+    "trigon_cal": {"tessellation.kind": "trigon", "materials.flaw.cohesion": 1.44584e6},
     "trigon_rising": {"tessellation.kind": "trigon", "test.shear_box": "rising"},
     # the flaws only in a band of 0.3 H about the shear plane, whole elastic blocks outside
     # (an encapsulated specimen whose damage is confined to the band)
@@ -125,5 +131,32 @@ def markdown(report: dict) -> str:
     return "\n".join(out)
 
 
+def combined(paths: list[str]) -> str:
+    """One row per (k, sigma_n), one column per set-up: peak [MPa] at [mm] (dilation at
+    the peak [mm]), over the rows of several reports."""
+    rows = [r for p in paths for r in json.loads(Path(p).read_text())["rows"]
+            if "error" not in r]
+    setups = list(dict.fromkeys(r["setup"] for r in rows))
+    cases = sorted({(r["k"], r["normal_stress"]) for r in rows})
+    out = ["| k | sigma_n [MPa] | " + " | ".join(setups) + " |",
+           "|---:|---:|" + "---|" * len(setups)]
+    for k, sn in cases:
+        cells = []
+        for s in setups:
+            mine = [r for r in rows if r["setup"] == s and r["k"] == k
+                    and r["normal_stress"] == sn]
+            cells.append("; ".join(
+                f"{r['peak_shear_stress'] * 1e-6:.2f} at"
+                f" {r['shear_displacement_at_peak'] * 1e3:.1f}"
+                f" ({r['dilation_at_peak'] * 1e3:.2f})"
+                + ("" if r["peak_reached"] else " no peak")
+                for r in mine) or "-")
+        out.append(f"| {k:g} | {sn * 1e-6:g} | " + " | ".join(cells) + " |")
+    return "\n".join(out)
+
+
 if __name__ == "__main__":
-    cli(main, markdown)
+    if len(sys.argv) > 2 and sys.argv[1] == "--combine":
+        print(combined(sys.argv[2:]))
+    else:
+        cli(main, markdown)
