@@ -377,3 +377,19 @@ def test_every_strength_and_stiffness_doubled_doubles_the_peak():
     # history rows that a chunk more of consolidation makes (5 %: a few rows)
     assert b["shear_displacement_at_peak"] == pytest.approx(a["shear_displacement_at_peak"],
                                                             rel=0.05)
+
+
+def test_recommended_trigon_example_peaks_without_climbing():
+    """examples/direct_shear_trigon.toml (coarsened to 12 mm blocks for the suite): the run
+    stops at a confirmed post-peak drop within the 3 mm that docs/labtests.md ("Which
+    set-up peaks") states for the recommended set-up, with under 0.5 mm of dilation at the
+    peak (the full-size runs there: at most 0.44 mm), and the bridge breaks."""
+    scene = load_scene(ROOT / "examples" / "direct_shear_trigon.toml", [
+        "tessellation.edge_length=0.012", "mesh.zone_size=0.006", "output.vtu_every=0",
+        "output.history_every=200"])
+    assert scene.tessellation.kind == "trigon"
+    res = run_scene(scene, None)
+    assert res["stop_reason"] == "post_peak_drop" and res["peak_reached"]
+    assert res["shear_displacement_at_peak"] < 3e-3
+    assert res["dilation_at_peak"] < 0.5e-3
+    assert res["cracks"]["tension"] + res["cracks"]["shear"] > 0
