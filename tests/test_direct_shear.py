@@ -10,6 +10,8 @@ from dfem.run import run_scene
 from dfem.scene import load_scene
 
 ROOT = Path(__file__).resolve().parents[1]
+#: coarse blocks and zones and sparse rows: the persistent-joint cases in seconds
+COARSE = ["tessellation.edge_length=0.012", "mesh.zone_size=0.006", "output.history_every=200"]
 
 
 def _persistent_joint_scene(sn: float, sets: list[str]):
@@ -278,9 +280,7 @@ def test_a_run_stops_at_the_row_that_confirms_its_peak():
     confirmed the peak (dfem.labtests.peak), long before the 10 % of the width default."""
     sn = 0.5e6
     scene = _persistent_joint_scene(sn, [
-        "tessellation.edge_length=0.012",
-        "mesh.zone_size=0.006",
-        "output.history_every=200",
+        *COARSE,
     ])
     assert scene.test.max_shear_displacement is None
     from dfem.run import build_test, run_test
@@ -303,14 +303,11 @@ def test_a_run_stops_at_the_row_that_confirms_its_peak():
 @pytest.mark.parametrize("loading", ["platen", "traction"])
 def test_rising_box_walls_follow_the_top(loading):
     """test.shear_box = "rising": the upper walls rise with the top (the platen, or the
-    mean of the traction-loaded top edge); a persistent frictional joint still slides at
-    sigma_n tan 30."""
+    mean of the traction-loaded top edge) while a weak bridge breaks and the top dilates."""
     sn = 0.5e6
     scene = _persistent_joint_scene(sn, [
         "test.max_shear_displacement=8e-4",
-        "tessellation.edge_length=0.012",
-        "mesh.zone_size=0.006",
-        "output.history_every=200",
+        *COARSE,
         f'test.normal_loading="{loading}"',
         'test.shear_box="rising"',
         "joints.0.persistence=0.5",  # a bridge to break: the top rises by dilation
@@ -337,9 +334,7 @@ def test_rising_box_persistent_joint_peak_is_friction():
     sn = 0.5e6
     scene = _persistent_joint_scene(sn, [
         "test.max_shear_displacement=8e-4",
-        "tessellation.edge_length=0.012",
-        "mesh.zone_size=0.006",
-        "output.history_every=200",
+        *COARSE,
         'test.shear_box="rising"',
     ])
     res = run_scene(scene, None)
