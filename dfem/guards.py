@@ -99,15 +99,15 @@ def scene_warnings(scene, meshed) -> list[str]:
         from dfem.labtests.direct_shear import shear_velocity
 
         v, key = shear_velocity(t), "test.shear_velocity"
-    elif t.kind in ("ucs", "brazilian"):
+    elif t.kind in ("ucs", "biaxial", "brazilian"):
         v, key = t.platen_velocity, "test.platen_velocity"
     else:
         v, key = 0.0, ""
     va = t.approach_velocity
-    if va is not None and t.kind not in ("ucs", "none"):
+    if va is not None and t.kind not in ("ucs", "biaxial", "none"):
         out.append(f"test.approach_velocity = {va:g} m/s is ignored: the approach stage is "
-                   f"the UCS test's only (test.kind = {t.kind!r})")
-    if t.kind == "ucs" and va is not None and va < v:
+                   f"the UCS and biaxial tests' only (test.kind = {t.kind!r})")
+    if t.kind in ("ucs", "biaxial") and va is not None and va < v:
         out.append(f"test.approach_velocity = {va:g} m/s is below test.platen_velocity = "
                    f"{v:g} m/s: no approach stage, the platen moves at {v:g} m/s throughout")
     if v > QUASI_STATIC_FRACTION * cp:

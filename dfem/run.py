@@ -16,9 +16,9 @@ from dfem.scene import Scene
 
 
 def templates() -> dict:
-    from dfem.labtests import direct_shear, ucs
+    from dfem.labtests import biaxial, direct_shear, ucs
 
-    out = {"direct_shear": direct_shear.build, "ucs": ucs.build}
+    out = {"direct_shear": direct_shear.build, "ucs": ucs.build, "biaxial": biaxial.build}
     try:
         from dfem.labtests import brazilian
 
@@ -186,6 +186,14 @@ def summary_text(res: dict) -> str:
             ("poisson_ratio", "Poisson's ratio", 1.0, ""),
             ("axial_strain_at_peak", "axial strain at peak", 100.0, "%"),
         ],
+        "biaxial": [
+            ("confining_stress", "confining stress", 1e-6, "MPa"),
+            ("peak_axial_stress", "peak axial stress", 1e-6, "MPa"),
+            ("young_modulus", "Young's modulus", 1e-9, "GPa"),
+            ("poisson_ratio", "Poisson's ratio", 1.0, ""),
+            ("axial_strain_at_peak", "axial strain at peak", 100.0, "%"),
+            ("residual_axial_stress", "residual axial stress", 1e-6, "MPa"),
+        ],
         "brazilian": [
             ("peak_load", "peak load", 1e-3, "kN"),
             ("tensile_strength", "tensile strength", 1e-6, "MPa"),
@@ -201,7 +209,7 @@ def summary_text(res: dict) -> str:
     )
     v = res.get("loading_velocity", float("nan"))
     va, end = res.get("approach_velocity"), res.get("approach_end_strain")
-    if va is not None and end is not None and va > v:  # the UCS approach stage
+    if va is not None and end is not None and va > v:  # the UCS (biaxial) approach stage
         lines.append(f"  loading velocity {v:g} m/s after a {va:g} m/s approach to"
                      f" {100 * end:.3g} % axial strain (the first flaw failure)")
     else:

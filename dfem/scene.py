@@ -151,7 +151,7 @@ class ContactMaterial(_Strict):
 
 
 class TestSpec(_Strict):
-    kind: Literal["direct_shear", "ucs", "brazilian", "none"] = "direct_shear"
+    kind: Literal["direct_shear", "ucs", "biaxial", "brazilian", "none"] = "direct_shear"
     normal_stress: NonNeg = 1.0e6  #: direct shear [Pa]
     normal_stiffness: NonNeg | None = None  #: constant normal stiffness option [Pa/m]
     shear_velocity: Pos = 0.02  #: [m/s]
@@ -179,6 +179,19 @@ class TestSpec(_Strict):
     #: to expand, as a velocity applied to the end gridpoints in UDEC)
     platen_friction_angle: Annotated[float, Field(ge=0.0, lt=90.0)] = 0.0
     stop_post_peak: Annotated[float, Field(gt=0.0, lt=1.0)] = 0.7
+    #: biaxial [Pa]: the lateral stress sigma_3, a follower pressure on both sides of the
+    #: specimen (a flexible membrane), brought on with the same stress on the ends first
+    confining_stress: NonNeg = 0.0
+
+    @model_validator(mode="after")
+    def _confinement(self):
+        if self.confining_stress > 0.0 and self.kind != "biaxial":
+            raise DfemInputError(
+                "test.confining_stress", self.confining_stress,
+                f'acts only with test.kind = "biaxial" (this test is {self.kind!r}); '
+                "remove it, or run the biaxial test",
+            )
+        return self
 
     @model_validator(mode="after")
     def _velocity_scaling(self):

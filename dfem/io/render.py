@@ -239,7 +239,8 @@ def write_run_pictures(folder, model, state, contacts=None, history=None, kind: 
     model, state : dfem Model and final State.
     contacts : dfem.contact.Contacts, ContactArrays or None.
     history : dict of 1D arrays or structured array with the history.csv columns, or None.
-    kind : the scene's ``test.kind`` ("ucs", "direct_shear", "brazilian", "none").
+    kind : the scene's ``test.kind`` ("ucs", "biaxial", "direct_shear", "brazilian",
+        "none").
     plane : blocks' plane assumption ("strain" / "stress"), for the stress view.
     energy : optional dict of energy histories (``time`` plus terms [J/m]) for energy.png.
     gif : also write ``crack_growth.gif`` from the frames in ``folder/run.pvd``.
@@ -248,7 +249,7 @@ def write_run_pictures(folder, model, state, contacts=None, history=None, kind: 
     -------
     dict picture name -> Path written, or None where it failed (a warning is logged).
     Names: ``crack_map.png``, ``stress.png`` (von Mises), ``displacement.png``, and by
-    kind ``stress_strain.png`` (ucs, brazilian), ``shear.png`` (direct_shear), plus
+    kind ``stress_strain.png`` (ucs, biaxial, brazilian), ``shear.png`` (direct_shear), plus
     ``cracks.png``, ``energy.png``, ``crack_growth.gif`` when their data is given.
     """
     from dfem.io import plot
@@ -282,7 +283,7 @@ def write_run_pictures(folder, model, state, contacts=None, history=None, kind: 
                 plot.plot_crack_map, state.node_x, model.zone_nodes, arrays, title=title)
     if history is not None:
         h = plot.history_columns(history)
-        if kind == "ucs" and "axial_stress" in h and "axial_strain" in h:
+        if kind in ("ucs", "biaxial") and "axial_stress" in h and "axial_strain" in h:
             _safely(written, "stress_strain.png", _plot_to, out / "stress_strain.png",
                     plot.plot_stress_strain, h, title=title)
         # until 2026-12-22 the Brazilian test wrote no curve: its history has no axial

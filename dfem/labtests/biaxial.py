@@ -1,0 +1,267 @@
+"""Biaxial (confined) compression: the 2D triaxial test a grain-based model is calibrated on.
+
+The specimen and the axial loading are the UCS's (:mod:`dfem.labtests.ucs`): a rectangle
+on a fixed rigid platen, a rigid top platen moving down at ``test.platen_velocity`` (with
+the UCS's approach stage, ``test.approach_velocity``), smooth platens unless
+``test.platen_friction_angle`` says otherwise, and the same post-peak stop rule
+(``test.stop_post_peak``), applied to the deviatoric stress sigma_1 - sigma_3.
+
+Confinement ``test.confining_stress`` = sigma_3 [Pa] is a follower pressure on the
+specimen's left and right boundary segments (:meth:`dfem.builder.ModelBuilder.apply_pressure`:
+it acts along each segment's current normal, as a flexible membrane in a triaxial cell),
+so the sides stay free to bulge and to localise. Two stages:
+
+1. isotropic: the side pressure and the top platen's force (a PI servo on the platen,
+   target sigma_3 x width) rise together linearly over :data:`RAMP_STEPS` steps, then
+   are held until the platen and the sides have settled (each moves by at most 1 % of
+   its settlement so far over a 200-step chunk, and the platen holds sigma_3 within 1 %:
+   the direct shear consolidation's rule), at most 200,000 steps;
+2. axial: the platen's servo is replaced by the prescribed velocity and the test runs
+   as the UCS.
+
+With ``confining_stress = 0`` there is nothing to bring on: no pressure, no isotropic
+stage, and the run is the UCS's step for step (the same axial stress, strain and peak).
+
+Measured (history.csv): ``axial_strain`` (platen displacement since the start of the axial
+stage / height, shortening positive), ``axial_stress`` = sigma_1 (top platen force /
+width, compression positive), ``deviatoric_stress`` = sigma_1 - sigma_3,
+``lateral_strain`` (the UCS's: change of the mean distance between the left and right
+boundary nodes since the start of the axial stage / width, expansion positive),
+``volumetric_strain`` = axial - lateral strain (the areal strain of the 2D specimen to
+first order, compression positive; it includes the opening of cracks), and
+``lateral_stress``, the zones' area-weighted mean of -sigma_xx (what the confinement puts
+into the specimen, measured inside it rather than set).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from dfem.errors import DfemInputError
+from dfem.labtests.base import (
+    LabTest,
+    approach_control,
+    build_common,
+    common_row,
+    history_columns,
+    peak_index,
+    platen_contacts,
+    post_peak_stop,
+    rect,
+    secant_modulus,
+)
+from dfem.labtests.direct_shear import CONSOLIDATION_MAX_STEPS, CONSOLIDATION_TOL
+from dfem.labtests.ucs import MAX_AXIAL_STRAIN, _strain_at_step
+from dfem.scene import Scene
+
+#: steps over which the confining pressure and the platen's target rise from 0 to
+#: sigma_3: a pressure switched on at once is a step load that overshoots dynamically (to
+#: about twice the static strain of an undamped body) and could break flaws that the
+#: static sigma_3 leaves intact. 2,000 steps are the UCS approach's ramp
+#: (base.APPROACH_RAMP_STEPS), about 20 P-wave transits of the example's specimen
+RAMP_STEPS = 2000
+CHUNK = 200  #: steps between the isotropic stage's checks
+
+
+def _side_segments(b, W: float, H: float, side: str) -> np.ndarray:
+    """The boundary segments on the specimen's left or right side (both nodes on it), and
+    an input error when deformable blocks do not cover the whole side."""
+    tol = 1e-9 * max(W, H)
+
+    def on_side(x, y):
+        return np.abs(x - (0.0 if side == "left" else W)) < tol
+
+    x = b.deformable_x()
+    covered = 0.0
+    segs = np.zeros((0, 2), np.int64)
+    if len(x) and np.any(on_side(x[:, 0], x[:, 1])):
+        segs = b.segments_where(on_side)
+        covered = float(np.abs(x[segs[:, 1], 1] - x[segs[:, 0], 1]).sum())
+    if abs(covered - H) > 1e-6 * H:
+        raise DfemInputError(
+            "tessellation.outer", "rigid",
+            f"the biaxial test's confining pressure acts on deformable blocks, but they "
+            f"cover {covered:.4g} m of the {H:.4g} m {side} side: keep the blocks along the "
+            f"sides deformable (no tessellation.outer = \"rigid\" there)",
+        )
+    return segs
+
+
+def build(scene: Scene) -> LabTest:
+    sp, t = scene.specimen, scene.test
+    if sp.shape != "rectangle":
+        raise DfemInputError("specimen.shape", sp.shape, 'the biaxial test needs a "rectangle"')
+    W, H = sp.width, sp.height
+    v = t.platen_velocity
+    va = max(t.approach_velocity or v, v)  # as the UCS (ucs.build)
+    s3 = float(t.confining_stress)
+    confined = s3 > 0.0
+    pt = 0.1 * H
+
+    def add_platens(b, meshed):
+        x0, x1 = -0.25 * W, 1.25 * W
+        rho = scene.rock.density
+        bottom = b.add_rigid(rect(x0, -pt, x1, 0.0), density=rho)
+        top = b.add_rigid(rect(x0, H, x1, H + pt), density=rho)
+        b.fix_body(bottom)
+        if confined:
+            # isotropic stage first: the platen holds sigma_3 on the ends (prepare ramps
+            # its target with the side pressure), then moves at the approach velocity
+            b.set_body_velocity(top, x=0.0, r=0.0)
+            b.servo_body(top, "y", s3, W, push=-1)
+            for side in ("left", "right"):
+                b.apply_pressure(_side_segments(b, W, H, side), s3)
+        else:
+            b.set_body_velocity(top, x=0.0, y=-va, r=0.0)
+        return {"bottom": bottom, "top": top}
+
+    meshed, model, solver, contacts, state, bodies, t_setup = build_common(
+        scene, add_platens, **platen_contacts(scene)
+    )
+    top = bodies["top"]
+    right = np.unique(model.boundary_segments(1))
+    left = np.unique(model.boundary_segments(3))
+    x0 = model.node_x0
+    y_top0 = float(state.body_q[top, 1])
+    zarea = np.asarray(model.zone_area)
+    from dfem.fem import zone_stress
+
+    def width_change(st) -> float:
+        ux = st.node_x[:, 0] - x0[:, 0]
+        return float(ux[right].mean() - ux[left].mean())
+
+    # the zero of the axial stage's strains (reset by prepare); iso_* are the isotropic
+    # stage's strains from the reference configuration
+    ref = {"y0": y_top0, "dw0": 0.0, "iso_axial_strain": 0.0, "iso_lateral_strain": 0.0}
+
+    def lateral_stress(st) -> float:
+        s = zone_stress(st.node_x, model.zone_nodes, model.zone_dndx, model.zone_lam,
+                        model.zone_mu)
+        return float(-(s[:, 0] * zarea).sum() / zarea.sum())
+
+    def measure(st):
+        row = common_row(st, solver, contacts)
+        sa = float(st.body_f[top, 1]) / W
+        ea = (ref["y0"] - float(st.body_q[top, 1])) / H
+        el = (width_change(st) - ref["dw0"]) / W
+        row.update(
+            {
+                "axial_strain": ea,
+                "axial_stress": sa,
+                "lateral_strain": el,
+                "deviatoric_stress": sa - s3,
+                "volumetric_strain": ea - el,
+                "lateral_stress": lateral_stress(st),
+            }
+        )
+        return row
+
+    def prepare(st):
+        """The isotropic stage: sigma_3 on the sides and the ends, ramped, then settled;
+        then the platen is switched from its servo to the approach velocity."""
+        from dfem.contact.driver import run_with_contacts
+
+        m0 = solver.model
+        target = -s3 * W  # signed as servo_body makes it: push x stress x area
+        n_ramp = int(np.ceil(RAMP_STEPS / CHUNK))
+        for i in range(n_ramp):
+            f = (i + 1) / n_ramp
+            solver.model = solver.model.with_controls(seg_pressure=f * m0.seg_pressure)
+            solver.set_servo_target(top, f * target)
+            run_with_contacts(solver, st, contacts, CHUNK, chunk=CHUNK)
+        y_start, w_start = y_top0, 0.0
+        y_last, w_last = float(st.body_q[top, 1]), width_change(st)
+        done = False
+        moves = (0.0, 0.0)
+        for _ in range((CONSOLIDATION_MAX_STEPS - n_ramp * CHUNK) // CHUNK):
+            run_with_contacts(solver, st, contacts, CHUNK, chunk=CHUNK)
+            y, w = float(st.body_q[top, 1]), width_change(st)
+            moves = (abs(y - y_last), abs(w - w_last))
+            done = (moves[0] <= CONSOLIDATION_TOL * abs(y - y_start)
+                    and moves[1] <= CONSOLIDATION_TOL * abs(w - w_start)
+                    and abs(float(st.body_f[top, 1]) / W - s3) <= CONSOLIDATION_TOL * s3)
+            y_last, w_last = y, w
+            if done:
+                break
+        ref["isotropic_settled"] = bool(done)
+        ref["y0"] = y_last
+        ref["dw0"] = w_last
+        ref["iso_axial_strain"] = (y_top0 - y_last) / H
+        ref["iso_lateral_strain"] = w_last / W
+        m = solver.model
+        mode = np.array(m.body_mode)
+        vp = np.array(m.body_vpres)
+        mode[top, 1] = 1
+        vp[top, 1] = -va
+        solver.model = m.with_controls(body_mode=mode, body_vpres=vp)
+        if done:
+            return []
+        return [
+            f"test.confining_stress = {s3:g} Pa: the isotropic stage did not settle within"
+            f" {CONSOLIDATION_MAX_STEPS} steps (platen stress"
+            f" {float(st.body_f[top, 1]) / W:.4g} Pa; over the last {CHUNK} steps the platen"
+            f" moved {moves[0]:.3g} m and the width changed {moves[1]:.3g} m, against"
+            f" {abs(y_last - y_start):.3g} m and {abs(w_last):.3g} m so far; settled: under"
+            f" {100 * CONSOLIDATION_TOL:g} % of them); the axial loading started anyway, so"
+            " its strains include the isotropic stage's motion. The specimen may be failing"
+            " under the confinement alone: check its strength"
+        ]
+
+    stop = post_peak_stop("deviatoric_stress", t.stop_post_peak)
+
+    def result(rows):
+        e = np.array([r["axial_strain"] for r in rows])
+        s = np.array([r["axial_stress"] for r in rows])
+        q = s - s3
+        lat = np.array([r["lateral_strain"] for r in rows])
+        ip = peak_index(q)
+        qpeak = float(q[ip])
+        E = secant_modulus(e, q, qpeak)
+        sel = (q >= 0.25 * qpeak) & (q <= 0.5 * qpeak) & (np.arange(len(q)) <= ip)
+        nu = float(np.polyfit(e[sel], lat[sel], 1)[0]) if np.count_nonzero(sel) >= 2 \
+            else float("nan")
+        return {
+            "confining_stress": s3,
+            "peak_axial_stress": float(s[ip]),
+            "peak_deviatoric_stress": qpeak,
+            "axial_strain_at_peak": float(e[ip]),
+            "lateral_stress_at_peak": float(rows[ip]["lateral_stress"]),
+            "young_modulus": E,
+            "poisson_ratio": nu,
+            "peak_reached": bool(ip < len(q) - 1),
+            # where the run ended: after a post-peak stop, the first row below
+            # stop_post_peak x the peak deviator (+ sigma_3); a lower stop_post_peak lets
+            # the curve go on towards the residual strength
+            "residual_axial_stress": float(s[-1]),
+            "approach_end_strain": _strain_at_step(rows, stage.get("approach_end_step")),
+            "isotropic_axial_strain": float(ref["iso_axial_strain"]),
+            "isotropic_lateral_strain": float(ref["iso_lateral_strain"]),
+            "isotropic_settled": bool(ref.get("isotropic_settled", True)),
+        }
+
+    stage: dict = ref
+    control = None
+    if va != v:
+        control = approach_control(solver, contacts, top, 1, -va, -v, stage)
+    max_steps = int(np.ceil(MAX_AXIAL_STRAIN * H / v / solver.dt))
+    return LabTest(
+        scene=scene,
+        meshed=meshed,
+        model=model,
+        solver=solver,
+        contacts=contacts,
+        state=state,
+        measure=measure,
+        stop=stop,
+        result=result,
+        columns=history_columns(["axial_strain", "axial_stress", "lateral_strain",
+                                 "deviatoric_stress", "volumetric_strain",
+                                 "lateral_stress"]),
+        max_steps=max_steps,
+        loading_velocity=v,
+        setup_time_s=t_setup,
+        info={"platen_friction_angle": t.platen_friction_angle, "approach_velocity": va},
+        prepare=prepare if confined else None,
+        control=control,
+        stage=stage,
+    )
