@@ -89,6 +89,29 @@ def _parser() -> argparse.ArgumentParser:
         help="run on a dask distributed scheduler, e.g. tcp://127.0.0.1:8786",
     )
     e.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    be = sub.add_parser(
+        "biaxial-envelope",
+        help="the rock's own envelope: UCS and biaxial tests at several confinements,"
+        " a Mohr-Coulomb fit",
+    )
+    be.add_argument("scene", help='a "biaxial" (or "ucs") scene file (TOML)')
+    be.add_argument("-o", "--out", required=True)
+    be.add_argument(
+        "--confining-stress",
+        default="0,0.5e6,1e6,2e6",
+        help="comma-separated confining stresses [Pa]; 0 is the UCS (default 0 to 2 MPa)",
+    )
+    be.add_argument("--seeds", type=int, default=1, help="Voronoi seeds per confinement")
+    be.add_argument("--brazilian", default=None, metavar="SCENE",
+                    help="also run this Brazilian scene (with SCENE's materials) at the same"
+                    " seeds and report its tensile strength")
+    be.add_argument("--reuse", action="store_true",
+                    help="read back runs already finished in OUT (same scene and dfem"
+                    " version) instead of running them again")
+    be.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
+    be.add_argument("--dask", default=None, metavar="ADDRESS",
+                    help="run on a dask distributed scheduler")
+    be.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     cm = sub.add_parser("compare", help="two envelopes compared seed by seed (paired)")
     cm.add_argument("a", metavar="A", help="a dfem envelope output folder or its envelope.csv")
     cm.add_argument("b", metavar="B", help="the same for the other scene")
@@ -215,6 +238,44 @@ def _envelope(args) -> int:
     return 0
 
 
+def _biaxial_envelope(args) -> int:
+    from dfem.labtests.biaxial_envelope import biaxial_envelope, parse_confining
+    from dfem.scene import load_scene
+
+    scene = load_scene(args.scene, args.set)
+    s3 = parse_confining(args.confining_stress)
+    br = None
+    if args.brazilian:
+        br = load_scene(args.brazilian)
+        if br.test.kind != "brazilian":
+            raise DfemInputError("--brazilian", args.brazilian,
+                                 f'a scene with test.kind = "brazilian" (it has'
+                                 f' {br.test.kind!r})')
+    res = biaxial_envelope(scene, s3, args.out, seeds=args.seeds, brazilian=br,
+                           workers=args.workers, dask=args.dask, reuse=args.reuse)
+    print("confining stress [MPa]  peak axial stress [MPa] (mean +- std over seeds)")
+    m = res["mean"]
+    for s, p, d, n in zip(m["confining_stress"], m["peak_axial_stress_mean"],
+                          m["peak_axial_stress_std"], m["peak_not_reached"], strict=True):
+        flag = f"  ({n} run(s) still hardening at the stop)" if n else ""
+        print(f"  {s * 1e-6:8.3f}  {p * 1e-6:8.4f} +- {d * 1e-6:.4f}{flag}")
+    f = res["fit"]
+    print(f"  fit sigma_1 = {f['ucs'] * 1e-6:.4g} MPa + {f['q']:.4g} sigma_3"
+          f" (R^2 {f['r_squared']:.4f}, {f['points']} runs)")
+    if f["valid"]:
+        print(f"  Mohr-Coulomb: c = {f['cohesion'] * 1e-6:.4g} MPa,"
+              f" phi = {f['friction_angle']:.2f} deg")
+    else:
+        print("  no Mohr-Coulomb angle: the peak does not grow with the confinement (q <= 1)")
+    if res["brazilian"]:
+        b = res["brazilian"]
+        print(f"  Brazilian tensile strength {b['tensile_strength_mean'] * 1e-6:.4g} +-"
+              f" {b['tensile_strength_std'] * 1e-6:.3g} MPa (the fit's tension intercept"
+              f" {-f['tension_intercept'] * 1e-6:.4g} MPa)")
+    print(f"  -> {args.out}/biaxial_envelope.csv, biaxial_envelope.json, biaxial_envelope.png")
+    return 0
+
+
 def _compare(args) -> int:
     from dfem.io.results import write_json
     from dfem.labtests.compare import compare, table
@@ -287,6 +348,8 @@ def main(argv: list[str] | None = None) -> int:
                         args.resume)
         if args.command == "envelope":
             return _envelope(args)
+        if args.command == "biaxial-envelope":
+            return _biaxial_envelope(args)
         if args.command == "compare":
             return _compare(args)
         if args.command == "calibrate":
