@@ -182,6 +182,9 @@ class TestSpec(_Strict):
     #: biaxial [Pa]: the lateral stress sigma_3, a follower pressure on both sides of the
     #: specimen (a flexible membrane), brought on with the same stress on the ends first
     confining_stress: NonNeg = 0.0
+    #: biaxial: the run stops at this axial strain if no post-peak stop came first (a
+    #: confined specimen may harden without a peak); None = 0.10, the UCS's cap
+    max_axial_strain: Annotated[float, Field(gt=0.0, le=0.5, allow_inf_nan=False)] | None = None
 
     @model_validator(mode="after")
     def _confinement(self):
@@ -190,6 +193,12 @@ class TestSpec(_Strict):
                 "test.confining_stress", self.confining_stress,
                 f'acts only with test.kind = "biaxial" (this test is {self.kind!r}); '
                 "remove it, or run the biaxial test",
+            )
+        if self.max_axial_strain is not None and self.kind != "biaxial":
+            raise DfemInputError(
+                "test.max_axial_strain", self.max_axial_strain,
+                f'acts only with test.kind = "biaxial" (this test is {self.kind!r}; the '
+                "UCS stops at 10 % axial strain); remove it",
             )
         return self
 

@@ -128,6 +128,19 @@ def test_elastic_strains_match_hooke(s3, E, nu, plane):
         e_platen, rel=tol)
 
 
+def test_max_axial_strain_ends_a_run_without_a_peak():
+    """The elastic specimen never peaks: test.max_axial_strain ends it at that strain."""
+    scene = load_scene(EX / "biaxial.toml", [
+        "test.confining_stress=0.5e6", 'tessellation.kind="none"', "mesh.zone_size=0.01",
+        "test.approach_velocity=0.005", "test.max_axial_strain=5e-4",
+        "output.vtu_every=0", "output.history_every=100", "solver.threads=1"])
+    lab = build_test(scene)
+    res = run_test(lab, None, pictures=False)
+    e = [r["axial_strain"] for r in lab.rows]
+    assert e[-1] >= 5e-4 > e[-2]  # the first row at or past the cap is the last
+    assert not res["peak_reached"]
+
+
 C, PHI = 0.5e6, 30.0
 
 
@@ -219,6 +232,8 @@ BAD = [
     (["test.confining_stress=-1e6"], "test.confining_stress"),
     (['specimen.shape="disc"', "specimen.diameter=0.05"], "specimen.shape"),
     (['test.kind="ucs"', "test.confining_stress=1e6"], "test.confining_stress"),
+    (['test.kind="ucs"', "test.max_axial_strain=0.05"], "test.max_axial_strain"),
+    (["test.max_axial_strain=0"], "test.max_axial_strain"),
     (["test.confining_stress=1e6", "tessellation.band_width=0.02",
       'tessellation.outer="rigid"'], "tessellation.outer"),
 ]

@@ -4,7 +4,9 @@ The specimen and the axial loading are the UCS's (:mod:`dfem.labtests.ucs`): a r
 on a fixed rigid platen, a rigid top platen moving down at ``test.platen_velocity`` (with
 the UCS's approach stage, ``test.approach_velocity``), smooth platens unless
 ``test.platen_friction_angle`` says otherwise, and the same post-peak stop rule
-(``test.stop_post_peak``), applied to the deviatoric stress sigma_1 - sigma_3.
+(``test.stop_post_peak``), applied to the deviatoric stress sigma_1 - sigma_3. A confined
+specimen may harden without a peak: ``test.max_axial_strain`` (default 0.10, the UCS's
+cap) then ends the run at that strain, and ``peak_reached`` is false.
 
 Confinement ``test.confining_stress`` = sigma_3 [Pa] is a follower pressure on the
 specimen's left and right boundary segments (:meth:`dfem.builder.ModelBuilder.apply_pressure`:
@@ -207,7 +209,12 @@ def build(scene: Scene) -> LabTest:
             " under the confinement alone: check its strength"
         ]
 
-    stop = post_peak_stop("deviatoric_stress", t.stop_post_peak)
+    post_peak = post_peak_stop("deviatoric_stress", t.stop_post_peak)
+    e_max = MAX_AXIAL_STRAIN if t.max_axial_strain is None else float(t.max_axial_strain)
+
+    def stop(rows):
+        return post_peak(rows) or (t.max_axial_strain is not None
+                                   and rows[-1]["axial_strain"] >= e_max)
 
     def result(rows):
         e = np.array([r["axial_strain"] for r in rows])
@@ -243,7 +250,9 @@ def build(scene: Scene) -> LabTest:
     control = None
     if va != v:
         control = approach_control(solver, contacts, top, 1, -va, -v, stage)
-    max_steps = int(np.ceil(MAX_AXIAL_STRAIN * H / v / solver.dt))
+    # at v all the way: a bound (an approach stage ends sooner); with max_axial_strain the
+    # stop rule ends the run there
+    max_steps = int(np.ceil(e_max * H / v / solver.dt))
     return LabTest(
         scene=scene,
         meshed=meshed,
