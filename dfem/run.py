@@ -147,8 +147,9 @@ def _pictures(out: Path, lab, res: dict) -> None:
 
 def picture_title(scene: Scene) -> str:
     """The scene's title and what the pictures must not leave to it: the test's normal
-    stress (direct shear) and the Voronoi seed. A title written for one normal stress
-    stays in the scene when ``--set`` or an envelope changes the stress."""
+    stress (direct shear) or confining stress (biaxial) and the Voronoi seed. A title
+    written for one stress stays in the scene when ``--set`` or an envelope changes the
+    stress."""
     t = scene.test
     bits = []
     if t.kind == "direct_shear":
@@ -156,6 +157,8 @@ def picture_title(scene: Scene) -> str:
         ks = [j.persistence for j in scene.joints if j.kind == "nonpersistent"]
         if ks:
             bits.append("k = " + ", ".join(f"{k:g}" for k in ks))
+    if t.kind == "biaxial":
+        bits.append(f"confining stress {t.confining_stress / 1e6:g} MPa")
     if scene.tessellation.kind == "voronoi":
         bits.append(f"seed {scene.tessellation.seed}")
     info = ", ".join(bits)
