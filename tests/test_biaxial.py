@@ -245,3 +245,33 @@ def test_input_errors_name_the_field(sets, field):
     with pytest.raises(DfemInputError) as exc:
         build_test(load_scene(EX / "biaxial.toml", ["solver.threads=1", *sets]))
     assert exc.value.key == field
+
+
+def test_resume_after_the_isotropic_stage_repeats_the_run(tmp_path):
+    """A confined run resumed from a checkpoint of its axial stage gives the same rows: the
+    platen's switch from servo to velocity (a model control) and the stage's zero are in
+    the checkpoint."""
+    import shutil
+
+    from dfem.io.checkpoint import list_checkpoints
+
+    sets = ['tessellation.kind="none"',
+            'joints=[{kind="nonpersistent", y=0.05, angle=60, persistence=1.0, '
+            'material="joint"}]',
+            f"materials.joint.cohesion={C}", f"materials.joint.tensile_strength={C}",
+            "mesh.zone_size=0.01", "test.confining_stress=1e6",
+            "test.approach_velocity=0.005", "output.vtu_every=0",
+            "output.history_every=100", "solver.threads=1"]
+    scene = load_scene(EX / "biaxial.toml", sets)
+    a, b = tmp_path / "a", tmp_path / "b"
+    ra = run_test(build_test(scene), a, pictures=False, checkpoint_every=10_000)
+    cks = list_checkpoints(a)
+    assert cks
+    (b / "checkpoints").mkdir(parents=True)
+    shutil.copy(a / "history.csv", b / "history.csv")
+    shutil.copy(cks[0], b / "checkpoints" / cks[0].name)
+    rb = run_test(build_test(scene), b, pictures=False, resume=True)
+    for k in ("peak_axial_stress", "axial_strain_at_peak", "cycles", "young_modulus",
+              "isotropic_axial_strain", "isotropic_lateral_strain"):
+        assert ra[k] == rb[k], k
+    assert (a / "history.csv").read_bytes() == (b / "history.csv").read_bytes()
