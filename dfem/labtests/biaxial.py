@@ -14,10 +14,11 @@ it acts along each segment's current normal, as a flexible membrane in a triaxia
 so the sides stay free to bulge and to localise. Two stages:
 
 1. isotropic: the side pressure and the top platen's force (a PI servo on the platen,
-   target sigma_3 x width) rise together linearly over :data:`RAMP_STEPS` steps, then
-   are held until the platen and the sides have settled (each moves by at most 1 % of
-   its settlement so far over a 200-step chunk, and the platen holds sigma_3 within 1 %:
-   the direct shear consolidation's rule), at most 200,000 steps;
+   target sigma_3 x width) rise together over :data:`RAMP_STEPS` steps, in equal
+   increments every :data:`CHUNK` steps, then are held until the platen and the sides
+   have settled (each moves by at most 1 % of its settlement so far over a 200-step
+   chunk, and the platen holds sigma_3 within 1 %: the direct shear consolidation's
+   rule), at most 200,000 steps;
 2. axial: the platen's servo is replaced by the prescribed velocity and the test runs
    as the UCS.
 
@@ -57,10 +58,11 @@ from dfem.labtests.ucs import MAX_AXIAL_STRAIN, _strain_at_step
 from dfem.scene import Scene
 
 #: steps over which the confining pressure and the platen's target rise from 0 to
-#: sigma_3: a pressure switched on at once is a step load that overshoots dynamically (to
-#: about twice the static strain of an undamped body) and could break flaws that the
-#: static sigma_3 leaves intact. 2,000 steps are the UCS approach's ramp
-#: (base.APPROACH_RAMP_STEPS), about 20 P-wave transits of the example's specimen
+#: sigma_3, in RAMP_STEPS / CHUNK = 10 equal increments: a pressure switched on at once is
+#: a step load that overshoots dynamically (up to twice the static strain of an undamped
+#: body) and could break flaws that the static sigma_3 leaves intact; an increment of
+#: sigma_3 / 10 overshoots by sigma_3 / 10 at most. 2,000 steps are the UCS approach's
+#: ramp (base.APPROACH_RAMP_STEPS), about 20 P-wave transits of the example's specimen
 RAMP_STEPS = 2000
 CHUNK = 200  #: steps between the isotropic stage's checks
 
