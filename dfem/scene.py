@@ -26,6 +26,7 @@ from pydantic import (
 )
 
 from dfem.errors import DfemInputError
+from dfem.softening_keys import check_softening
 
 Pos = Annotated[float, Field(gt=0.0, allow_inf_nan=False)]
 NonNeg = Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
@@ -148,6 +149,12 @@ class ContactMaterial(_Strict):
     friction_angle: Annotated[float, Field(ge=0.0, lt=90.0)] = 30.0  #: [deg]
     tensile_strength: NonNeg = 0.0  #: [Pa]
     residual_friction_angle: Annotated[float, Field(ge=0.0, lt=90.0)] | None = None
+    #: "brittle": c = T = 0 at once when a bond fails; "linear": T and c fall linearly to
+    #: zero with the inelastic opening / slip, spending the fracture energies below
+    #: (docs/theory.md, "Displacement softening of the bonds")
+    softening: Literal["brittle", "linear"] = "brittle"
+    fracture_energy_tension: Pos | None = None  #: G_I [J/m^2], softening = "linear"
+    fracture_energy_shear: Pos | None = None  #: G_II [J/m^2], softening = "linear"
 
 
 class TestSpec(_Strict):
@@ -163,7 +170,12 @@ class TestSpec(_Strict):
     shear_velocity_exponent: (
         Annotated[float, Field(gt=0.0, le=2.0, allow_inf_nan=False)] | None
     ) = None
-    max_shear_displacement: Pos = 2.0e-3  #: [m]
+    #: direct shear [m]: the run stops here if no peak (dfem.labtests.peak) stopped it
+    #: before; None = 10 % of the specimen width
+    max_shear_displacement: Pos | None = None
+    #: direct shear [m]: a residual plateau is the shear stress staying within 2 % of its
+    #: maximum over this much shear displacement; it confirms a peak as a post-peak drop does
+    plateau_length: Pos = 1.0e-3
     shear_plane_y: Real | None = None  #: [m]; default mid-height
     #: direct shear: "platen" = a rigid top platen servo-held at normal_stress, kept from
     #: rotating; "tilting_platen" = the same platen free to rotate (a seated platen: the
@@ -178,7 +190,10 @@ class TestSpec(_Strict):
     #: ucs / brazilian: friction of the platen contacts [deg]; 0 = smooth platens (ends free
     #: to expand, as a velocity applied to the end gridpoints in UDEC)
     platen_friction_angle: Annotated[float, Field(ge=0.0, lt=90.0)] = 0.0
-    stop_post_peak: Annotated[float, Field(gt=0.0, lt=1.0)] = 0.7
+    #: stop once the stress has stayed below this fraction of its peak (direct shear: for
+    #: a tenth of plateau_length); None = 0.95 for direct_shear (a 5 % drop confirms the
+    #: peak), 0.7 for ucs, biaxial (on the deviator) and brazilian
+    stop_post_peak: Annotated[float, Field(gt=0.0, lt=1.0)] | None = None
     #: biaxial [Pa]: the lateral stress sigma_3, a follower pressure on both sides of the
     #: specimen (a flexible membrane), brought on with the same stress on the ends first
     confining_stress: NonNeg = 0.0
@@ -331,6 +346,9 @@ class Scene(_Strict):
             )
         if not isinstance(self.materials.get("flaw"), ContactMaterial):
             raise DfemInputError("materials.flaw", None, "the flaw contact law is required")
+        for name, m in self.materials.items():
+            if isinstance(m, ContactMaterial):
+                check_softening(f"materials.{name}", m)
         return self
 
     @property

@@ -54,6 +54,7 @@ from dfem.labtests.base import (
     secant_modulus,
 )
 from dfem.labtests.direct_shear import CONSOLIDATION_MAX_STEPS, CONSOLIDATION_TOL
+from dfem.labtests.peak import stop_fraction
 from dfem.labtests.ucs import MAX_AXIAL_STRAIN, _strain_at_step
 from dfem.scene import Scene
 
@@ -211,7 +212,7 @@ def build(scene: Scene) -> LabTest:
             " under the confinement alone: check its strength"
         ]
 
-    post_peak = post_peak_stop("deviatoric_stress", t.stop_post_peak)
+    post_peak = post_peak_stop("deviatoric_stress", stop_fraction(t))
     e_max = MAX_AXIAL_STRAIN if t.max_axial_strain is None else float(t.max_axial_strain)
 
     def stop(rows):
