@@ -10,7 +10,8 @@ stresses by least squares over every run,
 
 and writes ``biaxial_envelope.csv`` (one row per run), ``biaxial_envelope.json`` (the fit,
 the mean peak per confinement, the Brazilian tensile strength when asked) and
-``biaxial_envelope.png`` (sigma_1 against sigma_3 with the fit), plus one sub-folder per run.
+``biaxial_envelope.png`` (sigma_1 against sigma_3 with the fit; the Mohr circles of the mean
+peaks with the fitted envelope), plus one sub-folder per run.
 
 ``--brazilian SCENE`` also runs that Brazilian scene at the same seeds with the envelope
 scene's ``[materials]`` (the same rock; the disc keeps its own specimen, tessellation, mesh
@@ -198,14 +199,17 @@ def finish(scene: Scene, runs: list[dict], brazilian_runs: list[dict], out: Path
 
 
 def plot(result: dict, path: Path, *, title: str = "") -> None:
+    """Left: peak sigma_1 against sigma_3 with the fitted line. Right: the Mohr circles of
+    the mean peaks with the fitted envelope tau = c + sigma_n tan(phi) (and the Brazilian
+    tensile strength as -T on the sigma_n axis when it was run)."""
     from dfem.io.plot import _plt
     from dfem.io.results import atomic_target
 
     plt = _plt()
-    rows, fit = result["rows"], result["fit"]
+    rows, fit, mean = result["rows"], result["fit"], result["mean"]
     s3 = np.array([r["confining_stress"] for r in rows]) * 1e-6
     s1 = np.array([r["peak_axial_stress"] for r in rows]) * 1e-6
-    fig, ax = plt.subplots(figsize=(6, 4.5), dpi=150)
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.5), dpi=150)
     ax.plot(s3, s1, "o", color="k", label="dfem peaks")
     x = np.linspace(0.0, max(s3.max(), 1e-30) * 1.1, 50)
     lab = f"fit: UCS' = {fit['ucs'] * 1e-6:.3g} MPa, q = {fit['q']:.3g}"
@@ -216,10 +220,32 @@ def plot(result: dict, path: Path, *, title: str = "") -> None:
     ax.set_ylabel("peak axial stress σ1 [MPa]")
     ax.set_xlim(left=0)
     ax.set_ylim(bottom=0)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    t = np.linspace(0.0, np.pi, 90)
+    reach = 0.0  # the normal stress where the fitted line touches the largest circle
+    sphi = math.sin(math.radians(fit["friction_angle"])) if fit["valid"] else 0.0
+    for k, (a3, a1) in enumerate(zip(mean["confining_stress"], mean["peak_axial_stress_mean"],
+                                     strict=True)):
+        c, r = 0.5 * (a1 + a3) * 1e-6, 0.5 * (a1 - a3) * 1e-6
+        bx.plot(c + r * np.cos(t), r * np.sin(t), color=f"C{k}", lw=1.0,
+                label=f"σ3 = {a3 * 1e-6:g} MPa")
+        reach = max(reach, c - r * sphi)
+    if fit["valid"]:
+        sn = np.linspace(0.0, 1.2 * reach, 50)
+        bx.plot(sn, shear_strength(fit, sn * 1e6) * 1e-6, "k--", lw=1.0,
+                label="τ = c + σn tanφ (fit)")
+    br = result.get("brazilian")
+    if br:
+        bx.plot([-br["tensile_strength_mean"] * 1e-6], [0.0], "s", color="k",
+                label="Brazilian −T")
+    bx.set_xlabel("normal stress σn [MPa]")
+    bx.set_ylabel("shear stress τ [MPa]")
+    bx.set_aspect("equal", adjustable="box")  # circles drawn round
+    bx.set_ylim(bottom=0)
+    for a in (ax, bx):
+        a.grid(alpha=0.3)
+        a.legend(fontsize=7)
     if title:
-        ax.set_title(title, fontsize=9)
+        fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     with atomic_target(path) as tmp:
         fig.savefig(tmp)
