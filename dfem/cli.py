@@ -248,7 +248,10 @@ def _biaxial_envelope(args) -> int:
     s3 = parse_confining(args.confining_stress)
     br = None
     if args.brazilian:
-        br = load_scene(args.brazilian)
+        try:
+            br = load_scene(args.brazilian)
+        except DfemInputError as exc:  # the file's own error, named by the option
+            raise DfemInputError("--brazilian", args.brazilian, str(exc)) from None
         if br.test.kind != "brazilian":
             raise DfemInputError("--brazilian", args.brazilian,
                                  f'a scene with test.kind = "brazilian" (it has'

@@ -93,6 +93,7 @@ def dfem(*args):
     (["--confining-stress", "0,-1"], "--confining-stress"),
     (["--seeds", "0"], "--seeds"),
     (["--brazilian", str(EX / "ucs.toml")], "--brazilian"),
+    (["--brazilian", "no_such_scene.toml"], "--brazilian"),
     (["--set", 'test.kind="direct_shear"'], "test.kind"),
 ])
 def test_cli_input_errors(tmp_path, extra, field):
