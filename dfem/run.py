@@ -16,9 +16,9 @@ from dfem.scene import Scene
 
 
 def templates() -> dict:
-    from dfem.labtests import direct_shear, ucs
+    from dfem.labtests import biaxial, direct_shear, ucs
 
-    out = {"direct_shear": direct_shear.build, "ucs": ucs.build}
+    out = {"direct_shear": direct_shear.build, "ucs": ucs.build, "biaxial": biaxial.build}
     try:
         from dfem.labtests import brazilian
 
@@ -147,8 +147,9 @@ def _pictures(out: Path, lab, res: dict) -> None:
 
 def picture_title(scene: Scene) -> str:
     """The scene's title and what the pictures must not leave to it: the test's normal
-    stress (direct shear) and the Voronoi seed. A title written for one normal stress
-    stays in the scene when ``--set`` or an envelope changes the stress."""
+    stress (direct shear) or confining stress (biaxial) and the Voronoi seed. A title
+    written for one stress stays in the scene when ``--set`` or an envelope changes the
+    stress."""
     t = scene.test
     bits = []
     if t.kind == "direct_shear":
@@ -156,6 +157,8 @@ def picture_title(scene: Scene) -> str:
         ks = [j.persistence for j in scene.joints if j.kind == "nonpersistent"]
         if ks:
             bits.append("k = " + ", ".join(f"{k:g}" for k in ks))
+    if t.kind == "biaxial":
+        bits.append(f"confining stress {t.confining_stress / 1e6:g} MPa")
     if scene.tessellation.kind != "none":
         bits.append(f"seed {scene.tessellation.seed}")
     info = ", ".join(bits)
@@ -186,6 +189,14 @@ def summary_text(res: dict) -> str:
             ("poisson_ratio", "Poisson's ratio", 1.0, ""),
             ("axial_strain_at_peak", "axial strain at peak", 100.0, "%"),
         ],
+        "biaxial": [
+            ("confining_stress", "confining stress", 1e-6, "MPa"),
+            ("peak_axial_stress", "peak axial stress", 1e-6, "MPa"),
+            ("young_modulus", "Young's modulus", 1e-9, "GPa"),
+            ("poisson_ratio", "Poisson's ratio", 1.0, ""),
+            ("axial_strain_at_peak", "axial strain at peak", 100.0, "%"),
+            ("residual_axial_stress", "residual axial stress", 1e-6, "MPa"),
+        ],
         "brazilian": [
             ("peak_load", "peak load", 1e-3, "kN"),
             ("tensile_strength", "tensile strength", 1e-6, "MPa"),
@@ -214,7 +225,7 @@ def summary_text(res: dict) -> str:
     )
     v = res.get("loading_velocity", float("nan"))
     va, end = res.get("approach_velocity"), res.get("approach_end_strain")
-    if va is not None and end is not None and va > v:  # the UCS approach stage
+    if va is not None and end is not None and va > v:  # the UCS (biaxial) approach stage
         lines.append(f"  loading velocity {v:g} m/s after a {va:g} m/s approach to"
                      f" {100 * end:.3g} % axial strain (the first flaw failure)")
     else:

@@ -160,7 +160,7 @@ class ContactMaterial(_Strict):
 
 
 class TestSpec(_Strict):
-    kind: Literal["direct_shear", "ucs", "brazilian", "none"] = "direct_shear"
+    kind: Literal["direct_shear", "ucs", "biaxial", "brazilian", "none"] = "direct_shear"
     normal_stress: NonNeg = 1.0e6  #: direct shear [Pa]
     normal_stiffness: NonNeg | None = None  #: constant normal stiffness option [Pa/m]
     shear_velocity: Pos = 0.02  #: [m/s]
@@ -199,8 +199,30 @@ class TestSpec(_Strict):
     platen_friction_angle: Annotated[float, Field(ge=0.0, lt=90.0)] = 0.0
     #: stop once the stress has stayed below this fraction of its peak (direct shear: for
     #: a tenth of plateau_length); None = 0.95 for direct_shear (a 5 % drop confirms the
-    #: peak), 0.7 for ucs and brazilian
+    #: peak), 0.7 for ucs, biaxial (on the deviator) and brazilian
     stop_post_peak: Annotated[float, Field(gt=0.0, lt=1.0)] | None = None
+    #: biaxial [Pa]: the lateral stress sigma_3, a follower pressure on both sides of the
+    #: specimen (a flexible membrane), brought on with the same stress on the ends first
+    confining_stress: NonNeg = 0.0
+    #: biaxial: the run stops at this axial strain if no post-peak stop came first (a
+    #: confined specimen may harden without a peak); None = 0.10, the UCS's cap
+    max_axial_strain: Annotated[float, Field(gt=0.0, le=0.5, allow_inf_nan=False)] | None = None
+
+    @model_validator(mode="after")
+    def _confinement(self):
+        if self.confining_stress > 0.0 and self.kind != "biaxial":
+            raise DfemInputError(
+                "test.confining_stress", self.confining_stress,
+                f'acts only with test.kind = "biaxial" (this test is {self.kind!r}); '
+                "remove it, or run the biaxial test",
+            )
+        if self.max_axial_strain is not None and self.kind != "biaxial":
+            raise DfemInputError(
+                "test.max_axial_strain", self.max_axial_strain,
+                f'acts only with test.kind = "biaxial" (this test is {self.kind!r}; the '
+                "UCS stops at 10 % axial strain); remove it",
+            )
+        return self
 
     @model_validator(mode="after")
     def _velocity_scaling(self):

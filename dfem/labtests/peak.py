@@ -46,7 +46,7 @@ CONFIRM_FRACTION = 0.1
 #: confirms a direct shear peak (ISRM-style; brittle plaster falls by more
 #: once its bridge fails); compression tests run on to 70 % of the peak, far enough down
 #: the post-peak branch to show the failure, as UCS calibrations report it
-DEFAULT_STOP_POST_PEAK = {"direct_shear": 0.95, "ucs": 0.7, "brazilian": 0.7}
+DEFAULT_STOP_POST_PEAK = {"direct_shear": 0.95, "ucs": 0.7, "biaxial": 0.7, "brazilian": 0.7}
 
 
 def stop_fraction(test) -> float:
