@@ -114,7 +114,7 @@ def test_constant_normal_stiffness_follows_dilation(tmp_path):
             "output.vtu_every=0",
             "output.history_every=200",
             # the constant 0.04 m/s this test was measured with (the example scales its
-            # velocity with the normal stress since session 16)
+            # velocity with the normal stress)
             "test.shear_velocity_reference_stress=null",
         ],
     )
@@ -133,11 +133,10 @@ def test_constant_normal_stiffness_follows_dilation(tmp_path):
     ]
     # 0.1 %: the target moves with the platen every step and the PI servo has no steady
     # lag, so both the median error and its signed mean (a lag would bias it) are small
-    # (session 20, with the settled consolidation: median |error| 0.033 %, mean -0.024 %;
-    # before it 0.029 % and +0.009 %); the earlier design, a target set once per history
-    # row, needed 3 % here. Until session 20 this test read the last row alone, a single
-    # sample of the servo's fluctuation about the target (0.008 % then, -0.445 % with the
-    # settled consolidation; up to 0.95 % in single rows after a flaw breaks)
+    # (measured with the settled consolidation: median |error| 0.033 %, mean -0.024 %); a
+    # target set once per history row needed 3 % here. The rows of the whole second half
+    # are read, not the last row alone: a single row samples the servo's fluctuation about
+    # the target, up to 0.95 % in single rows after a flaw breaks
     assert statistics.median(abs(e) for e in err) < 1e-3
     assert abs(statistics.fmean(err)) < 1e-3
     assert res["normal_stiffness"] == kcns

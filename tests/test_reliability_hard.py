@@ -184,7 +184,7 @@ def test_blow_up_under_a_servo_is_an_instability_error_not_a_crash(tmp_path):
     """The example direct shear at time_step_safety 0.95 with local damping 0.6 blows up
     within ~60 steps (the stable step with local damping alpha and mass scaling is about
     1.15 / sqrt(1 + alpha) of the critical one: 0.909 for 0.6; for the example's own 0.4
-    since session 17 it is 0.972, and 0.95 runs). The
+    it is 0.972, and 0.95 runs). The
     servo platen follows the blow-up and its reaction work grows as fast as the kinetic
     energy, so the energy guard alone missed it; positions then ran to 1e39 m and contact
     detection crashed the process (SIGSEGV). The motion check after each chunk stops it:
