@@ -45,7 +45,7 @@ def test_paper_quick_subset(tmp_path):
     k0, k05 = p["k0"]["table"]["peak_mean"][0], p["k0.5"]["table"]["peak_mean"][0]
     assert (f"at 0.60 MPa k0.5 carries {k05 * 1e-6:.3f} MPa, more than k0"
             f" ({k0 * 1e-6:.3f} MPa)") in text
-    assert "This run used one Voronoi tessellation" in text
+    assert "This run used one tessellation" in text
 
 
 def test_paper_quick_traction(tmp_path):
@@ -78,14 +78,14 @@ def test_paper_quick_seeds(tmp_path):
     each = r["checks"]["persistence"]["strength_falls_with_k_each_seed"]
     assert set(each) == {"1", "2"} and all(len(v) == 2 for v in each.values())
     report = (tmp_path / "report.md").read_text()
-    assert "--seeds 2" in report and "mean ± standard deviation over 2 Voronoi seeds" in report
+    assert "--seeds 2" in report and "mean ± standard deviation over 2 seeds" in report
     # a tessellation that is not ordered on its own is named in the report
     for seed, flags in each.items():
         stresses = [f"{sn * 1e-6:.2f}" for sn, ok in
                     zip(r["studies"]["persistence"][0]["table"]["normal_stress"], flags,
                         strict=True) if not ok]
         assert (f"seed {seed} at {', '.join(stresses)} MPa" in report) == bool(stresses)
-    assert "This run used one Voronoi tessellation" not in report
+    assert "This run used one tessellation" not in report
 
 
 def test_paper_seeds_input_error(tmp_path):

@@ -123,7 +123,7 @@ def run_paper(
     docs/labtests.md, "The paper's studies, measured". Any other value is the scene's
     input error on ``test.normal_loading``.
 
-    ``seeds``: every direct shear point runs on that many Voronoi tessellations (the
+    ``seeds``: every direct shear point runs on that many tessellations (the
     example's seed and the next ones); tables, figures and checks use the mean over them
     (with the standard deviation), and the persistence check also says whether each
     tessellation on its own is ordered. The UCS calibration stays on the example's seed.
@@ -507,7 +507,7 @@ def report(results: dict) -> str:
     if n_seeds > 1:
         lines += [
             "",
-            f"Every direct shear point ran on {n_seeds} Voronoi tessellations (the example's"
+            f"Every direct shear point ran on {n_seeds} tessellations (the example's"
             f" seed and the next {n_seeds - 1}); the tables and figures give the mean and the"
             " standard deviation over them, and the checks use the mean. The UCS calibration"
             " ran on the example's seed.",
@@ -602,7 +602,7 @@ def report(results: dict) -> str:
         lines.append("")
         lines.append(
             "Peak shear stress [MPa] at each normal stress"
-            + (f": mean ± standard deviation over {max(study[0]['table']['runs'])} Voronoi"
+            + (f": mean ± standard deviation over {max(study[0]['table']['runs'])}"
                " seeds." if many else ".")
         )
         for s in study:
@@ -659,7 +659,7 @@ def _k_order_text(study: list[dict], n_seeds: int, check: dict) -> list[str]:
     out = ["", f"The strength does not fall with k everywhere on {what}: "
            + "; ".join(bad) + "." + alone]
     if n_seeds == 1:
-        out[-1] += (" This run used one Voronoi tessellation, and a gap between two k that"
+        out[-1] += (" This run used one tessellation, and a gap between two k that"
                     " is smaller than the spread between tessellations can invert on one of"
                     " them: `dfem paper --seeds N --only persistence` gives the mean over N"
                     " (docs/labtests.md, \"The persistence order over tessellations\").")
