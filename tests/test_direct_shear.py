@@ -387,3 +387,38 @@ def test_recommended_trigon_example_peaks_without_climbing():
     assert res["shear_displacement_at_peak"] < 3e-3
     assert res["dilation_at_peak"] < 0.5e-3
     assert res["cracks"]["tension"] + res["cracks"]["shear"] > 0
+
+
+def _trigon_intact(extra, f_strength, f_stiffness):
+    """The recommended example, intact, 12 mm triangles, with c, T and sigma_n times
+    ``f_strength`` and E, kn and ks times ``f_stiffness`` (the box velocity kept)."""
+    c, f, k = 1.44584e6, f_strength, f_stiffness
+    return load_scene(ROOT / "examples" / "direct_shear_trigon.toml", [
+        "output.vtu_every=0", "joints.0.persistence=0", *COARSE, *extra,
+        f"materials.flaw.cohesion={c * f}", f"materials.flaw.tensile_strength={1.1e6 * f}",
+        f"test.normal_stress={1e6 * f}", f"test.shear_velocity_reference_stress={1e6 * f}",
+        f"materials.rock.young_modulus={4.5e9 * k}",
+        f"materials.flaw.normal_stiffness={40e9 * k}",
+        f"materials.flaw.shear_stiffness={20e9 * k}",
+        f"materials.joint.normal_stiffness={40e9 * k}",
+        f"materials.joint.shear_stiffness={20e9 * k}"])
+
+
+@pytest.mark.parametrize("extra", [
+    [],
+    ["tessellation.seed=2", "specimen.width=0.08", "specimen.height=0.04", "joints.0.y=0.02"],
+], ids=["100x50_seed1", "80x40_seed2"])
+def test_trigon_peak_follows_the_strengths(extra):
+    """On the recommended set-up the peak is the rock's strength: with every strength and
+    stiffness doubled (the velocity kept, so only the loading rate differs) it doubles
+    within 2 %, with the strengths doubled and the stiffnesses kept within 5 % (the
+    bounds the fidelity acceptance asks for; measured 2.0007 / 2.0001 and 1.964 / 1.926 on
+    the two specimens; 10 mm Voronoi blocks on the 100 x 50 mm specimen give 1.64 for the
+    second, their peak set by interlocking late in the run)."""
+    base = run_scene(_trigon_intact(extra, 1, 1), None)
+    strong = run_scene(_trigon_intact(extra, 2, 1), None)
+    both = run_scene(_trigon_intact(extra, 2, 2), None)
+    for r in (base, strong, both):
+        assert r["peak_reached"]
+    assert both["peak_shear_stress"] / base["peak_shear_stress"] == pytest.approx(2, rel=0.02)
+    assert strong["peak_shear_stress"] / base["peak_shear_stress"] == pytest.approx(2, rel=0.05)
