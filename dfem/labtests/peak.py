@@ -33,12 +33,12 @@ import numpy as np
 
 #: the residual plateau: within 2 % of its maximum ...
 PLATEAU_TOLERANCE = 0.02
-#: ... over at least this much loading displacement [m] (direct shear; ISRM's suggested
-#: method reads the residual over the last millimetres of a test)
+#: ... over at least this much loading displacement [m] (direct shear; 1 mm is about a
+#: seventh of the example's block size, ten times the length a fall must last)
 PLATEAU_LENGTH = 1.0e-3
 #: a fall confirms a peak once it has lasted this fraction of the plateau length (0.1 mm
-#: in direct shear: the elastic start's ripple and a single contact's failure recover
-#: within a few hundredths of a millimetre on the example specimen)
+#: in direct shear). Without it the elastic start's ripple confirmed a "peak": on the
+#: example the second history row (0.002 mm of shear, 9 kPa) stands above the third
 CONFIRM_FRACTION = 0.1
 
 
