@@ -4,7 +4,9 @@ Run: ``.venv/bin/python benchmarks/levers.py`` (not part of ``make bench``; tens
 minutes on two cores). Options: ``--setups fixed,rising`` (names of :data:`SETUPS`),
 ``--persistence 0,0.5``, ``--normal-stress 0.3e6,1.5e6,2.4e6``, ``--seeds 1,2``,
 ``--workers 2``, ``--json PATH``; ``--markdown PATH`` prints the tables of a written JSON,
-``--combine A.json B.json ...`` one table of several reports side by side.
+``--combine A.json B.json ...`` one table of several reports side by side, ``--trend
+SETUP[,OTHER] A.json ...`` the means over seeds per k with the paired differences between
+neighbouring k (and SETUP - OTHER at k = 0).
 
 Every run is the paper run's persistence scene (examples/direct_shear.toml with the
 sections 6-8 properties, :data:`dfem.labtests.paper.SERIES_30`) at persistence k and
@@ -30,6 +32,7 @@ sys.path.insert(0, str(ROOT))
 
 from _report import cli, header, save  # noqa: E402
 
+from dfem.labtests.compare import paired  # noqa: E402
 from dfem.labtests.paper import SERIES_30  # noqa: E402
 from dfem.labtests.sweep import run_tasks, task  # noqa: E402
 from dfem.scene import load_scene  # noqa: E402
@@ -45,6 +48,9 @@ SETUPS = {
     # calibrated its Voronoi blocks (`dfem calibrate examples/ucs.toml --target-ucs 4.1e6
     # --set tessellation.kind='"trigon"'`: 1.44584 MPa, UCS 4.107 MPa)
     "trigon_cal": {"tessellation.kind": "trigon", "materials.flaw.cohesion": 1.44584e6},
+    # the same with the flaws' tensile strength halved (the paper's section 7 pair)
+    "trigon_cal_T05": {"tessellation.kind": "trigon", "materials.flaw.cohesion": 1.44584e6,
+                       "materials.flaw.tensile_strength": 0.5e6},
     "trigon_rising": {"tessellation.kind": "trigon", "test.shear_box": "rising"},
     # the flaws only in a band of 0.3 H about the shear plane, whole elastic blocks outside
     # (an encapsulated specimen whose damage is confined to the band)
@@ -155,8 +161,57 @@ def combined(paths: list[str]) -> str:
     return "\n".join(out)
 
 
+def trends(paths: list[str], setup: str, other: str | None = None) -> str:
+    """Over the seeds of several reports, for one set-up: the mean peak per k and normal
+    stress with its standard error, and the paired difference (same seed) between
+    neighbouring k, with how many seeds order them; with ``other``, the paired difference
+    ``setup`` - ``other`` at k = 0 (the tensile-strength pair)."""
+    rows = [r for p in paths for r in json.loads(Path(p).read_text())["rows"]
+            if "error" not in r]
+    peak = {(r["setup"], r["k"], r["normal_stress"], r["seed"]): r["peak_shear_stress"]
+            for r in rows}
+    ks = sorted({k for s, k, _, _ in peak if s == setup})
+    sns = sorted({sn for s, _, sn, _ in peak if s == setup})
+    out = ["| sigma_n [MPa] | " + " | ".join(f"k = {k:g}" for k in ks) + " | "
+           + " | ".join(f"k = {a:g} - {b:g}" for a, b in zip(ks[:-1], ks[1:], strict=True))
+           + " |", "|---:|" + "---|" * (2 * len(ks) - 1)]
+    for sn in sns:
+        cells = []
+        for k in ks:
+            v = [peak[key] for key in peak if key[:3] == (setup, k, sn)]
+            se = np.std(v, ddof=1) / np.sqrt(len(v)) if len(v) > 1 else float("nan")
+            cells.append(f"{np.mean(v) * 1e-6:.3f} +- {se * 1e-6:.3f} ({len(v)})")
+        for a, b in zip(ks[:-1], ks[1:], strict=True):
+            seeds = sorted({key[3] for key in peak if key[:3] == (setup, a, sn)}
+                           & {key[3] for key in peak if key[:3] == (setup, b, sn)})
+            p = paired([peak[setup, a, sn, x] for x in seeds], [peak[setup, b, sn, x]
+                                                                for x in seeds])
+            se = p["difference_standard_error"]
+            cells.append(f"{p['difference_mean'] * 1e-6:+.3f} +- "
+                         f"{(se or float('nan')) * 1e-6:.3f}, {p['a_larger']} of {len(seeds)}")
+        out.append(f"| {sn * 1e-6:g} | " + " | ".join(cells) + " |")
+    if other:
+        out += ["", f"| sigma_n [MPa] | {setup} - {other} at k = 0 (paired) |", "|---:|---|"]
+        for sn in sns:
+            seeds = sorted({key[3] for key in peak if key[:3] == (setup, 0.0, sn)}
+                           & {key[3] for key in peak if key[:3] == (other, 0.0, sn)})
+            if not seeds:
+                continue
+            p = paired([peak[setup, 0.0, sn, x] for x in seeds],
+                       [peak[other, 0.0, sn, x] for x in seeds])
+            se = p["difference_standard_error"]
+            out.append(f"| {sn * 1e-6:g} | {p['difference_mean'] * 1e-6:+.3f} +-"
+                       f" {(se or float('nan')) * 1e-6:.3f} MPa, {p['a_larger']} of"
+                       f" {len(seeds)} seeds |")
+    return "\n".join(out)
+
+
 if __name__ == "__main__":
-    if len(sys.argv) > 2 and sys.argv[1] == "--combine":
+    if len(sys.argv) > 3 and sys.argv[1] == "--trend":
+        # --trend SETUP[,OTHER] A.json B.json ...
+        names = sys.argv[2].split(",")
+        print(trends(sys.argv[3:], names[0], names[1] if len(names) > 1 else None))
+    elif len(sys.argv) > 2 and sys.argv[1] == "--combine":
         print(combined(sys.argv[2:]))
     else:
         cli(main, markdown)
