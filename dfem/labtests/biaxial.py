@@ -216,8 +216,9 @@ def build(scene: Scene) -> LabTest:
     e_max = MAX_AXIAL_STRAIN if t.max_axial_strain is None else float(t.max_axial_strain)
 
     def stop(rows):
-        return post_peak(rows) or (t.max_axial_strain is not None
-                                   and rows[-1]["axial_strain"] >= e_max)
+        # the strain cap holds whether or not the scene set it: the step bound below
+        # assumes the loading velocity throughout, and an approach stage runs further
+        return post_peak(rows) or rows[-1]["axial_strain"] >= e_max
 
     def result(rows):
         e = np.array([r["axial_strain"] for r in rows])
