@@ -75,7 +75,7 @@ K10 = ["materials.flaw.normal_stiffness=4e11", "materials.flaw.shear_stiffness=2
 CONS = ['solver.contact_integration="consistent"']
 COARSE = ['solver.contact_integration="coarse"']
 #: the band rows without a named integration were measured with lumped points, the default
-#: before session 19 (the full models are the same with either: no segment is long enough)
+#: before "coarse" was (the full models are the same with either: no segment is long enough)
 LUMPED = ['solver.contact_integration="lumped"']
 #: (variant, model, sets): each model is compared with the "full" model of its variant
 MODELS = [

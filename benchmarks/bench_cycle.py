@@ -60,7 +60,10 @@ def build_lab(threads=1):
     from dfem.run import build_test
     from dfem.scene import load_scene
 
-    lab = build_test(load_scene(SCENE, [f"solver.threads={threads}"]))
+    # stopped at 2 mm, the length the per-run figures of docs/performance.md are quoted at
+    # (a run to the confirmed peak: benchmarks/peak_stop_cost.py)
+    lab = build_test(load_scene(SCENE, [f"solver.threads={threads}",
+                                        "test.max_shear_displacement=2e-3"]))
     lab.prepare(lab.state)
     return lab
 
@@ -122,7 +125,10 @@ def full_run(threads=1):
     from dfem.run import build_test, run_test
     from dfem.scene import load_scene
 
-    lab = build_test(load_scene(SCENE, [f"solver.threads={threads}"]))
+    # stopped at 2 mm, the length the per-run figures of docs/performance.md are quoted at
+    # (a run to the confirmed peak: benchmarks/peak_stop_cost.py)
+    lab = build_test(load_scene(SCENE, [f"solver.threads={threads}",
+                                        "test.max_shear_displacement=2e-3"]))
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         res = run_test(lab, tmp, progress=False, pictures=False)

@@ -6,9 +6,9 @@ cores; not part of ``make bench``). Options: ``--seeds 1,2,3,4``, ``--normal-str
 
 The template takes the platen's height at the end of the consolidation as the zero of the
 normal displacement. If the specimen is still moving then, the platen goes on settling (or
-rebounding) once the box moves, and that motion is booked as dilation. Until session 20
-the consolidation ended at the first 200-step chunk whose normal stress was within 1 % of
-the target (``dfem.labtests.direct_shear.CONSOLIDATION_TOL``), and it was not settled
+rebounding) once the box moves, and that motion is booked as dilation. Before the
+settling rule the consolidation ended at the first 200-step chunk whose normal stress was
+within 1 % of the target (``dfem.labtests.direct_shear.CONSOLIDATION_TOL``), and it was not settled
 then; since, the platen's movement over the chunk must also be within 1 % of its
 settlement (docs/labtests.md, "The zero of the normal displacement"), and this script
 measured both. For each run this reads from ``result.json`` and

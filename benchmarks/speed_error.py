@@ -33,16 +33,16 @@ TABLES = ROOT / "benchmarks" / "results" / "speed_error.md"
 FIGURE = ROOT / "docs" / "figures" / "speed_error.png"
 
 #: the converged reference: zones 1.6 mm instead of 2.5 mm (2.4x the zones, 0.64x the step)
-#: and half the default loading velocity; finer than this did not fit the session's budget
+#: and half the default loading velocity; finer than this did not fit the time available
 #: (docs/performance.md says what was and was not run)
 REF_ZONE = 1.6e-3
 #: The local damping is pinned at 0.8, the value every cached reference run was made with:
-#: the direct shear example had 0.6 from 2026-12-13 22:21 and has 0.4 since session 17, and
+#: the direct shear example has had 0.6 and now has 0.4, and
 #: a reference that took the example's damping would silently become another reference
 #: (the "damping" checks below run the reference with other dampings on purpose).
 REF_DAMPING = 0.8
 #: The direct shear reference moves at a constant velocity: the example has scaled its
-#: velocity with sqrt(normal stress) since session 16, and a reference that took that
+#: velocity with sqrt(normal stress), and a reference that took that
 #: scaling would silently become another reference (0.0055 m/s at 0.3 MPa).
 REF = {"ds": {"mesh.zone_size": REF_ZONE, "test.shear_velocity": 0.01,
               "test.shear_velocity_reference_stress": None,
@@ -83,7 +83,7 @@ BAND = {"tessellation.band_width": 0.025, "tessellation.outer": "voronoi"}
 CANDIDATES = [(2.5e-3, 0.02), (2.5e-3, 0.04), (2.0e-3, 0.04), (2.0e-3, 0.03), (2.0e-3, 0.02),
               (2.0e-3, 0.04, 0.9), (2.0e-3, 0.04, None, 1.0e6), (1.6e-3, 0.04), (2.0e-3, 0.01),
               (2.0e-3, 0.04, 0.6), (2.0e-3, 0.04, 0.4), (2.0e-3, 0.04, None, 1.0e6, 0.75),
-              # session 17: the scaled example with less local damping
+              # the scaled example with less local damping
               (2.0e-3, 0.04, 0.4, 1.0e6), (2.0e-3, 0.04, 0.5, 1.0e6)]
 CANDIDATE_KNOB = "default candidate"
 #: candidate UCS zone sizes [m], run with the UCS example's loading (its approach stage and
@@ -101,13 +101,13 @@ REF_CHECK_KNOB = "reference check"
 #: the direct shear example as it is now
 _DS_EX = load_scene(ROOT / "examples" / "direct_shear.toml")
 #: The damping of the "damping" and "slow_damping" checks, pinned: 0.6 was the direct shear
-#: example's from session 9 to 16, and every cached run of those checks was made with it
-#: (the example has had 0.4 since session 17; a label taken from it would silently name
+#: example's before 0.4, and every cached run of those checks was made with it
+#: (the example now has 0.4; a label taken from it would silently name
 #: another run). The slow one is the converged reference at 0.3 MPa.
 SLOW_REF_DAMPING = 0.6
 #: name -> (label, overrides on the reference, cases it runs on). "timestep" is a change
 #: that should not move a converged answer; "damping" is the reference with the damping of
-#: the example of sessions 9-16, to tell how much of the default's bias is the damping's
+#: the example before 0.4, to tell how much of the default's bias is the damping's
 #: and how much the reference's.
 REF_CHECKS = {
     "timestep": ("time-step safety 0.7", {"solver.time_step_safety": 0.7}, ("ds", "ucs")),
@@ -120,7 +120,7 @@ REF_CHECKS = {
                      {"test.shear_velocity": 0.005,
                       "solver.damping_coefficient": SLOW_REF_DAMPING},
                      ("ds",)),
-    # session 17: is the slow reference settled in the damping down to 0.4 too?
+    # is the slow reference settled in the damping down to 0.4 too?
     "slow_damping04": ("0.005 m/s, damping 0.4",
                        {"test.shear_velocity": 0.005, "solver.damping_coefficient": 0.4},
                        ("ds",)),
@@ -141,7 +141,7 @@ def candidate_label(zone: float, velocity: float, damping: float | None = None,
 def candidate_sets(zone: float, velocity: float, damping: float | None = None,
                    ref_stress: float | None = None, exponent: float | None = None) -> dict:
     # the reference stress always set (None = a constant velocity): the example scales its
-    # velocity since session 16, and a candidate labelled "0.04 m/s" must not inherit that
+    # velocity, and a candidate labelled "0.04 m/s" must not inherit that
     over = {"mesh.zone_size": zone, "test.shear_velocity": velocity,
             "test.shear_velocity_reference_stress": ref_stress}
     if damping is not None:
@@ -301,7 +301,7 @@ def main(argv=None) -> int:
                     "cycles": r["cycles"], "zones": r["zones"],
                     "peak_reached": r.get("peak_reached"), "time_step": r["time_step"],
                     # the velocity the run loaded at: the `default` keys hold the example
-                    # as it was when they ran (constant 0.04 m/s before session 16)
+                    # as it was when they ran (constant 0.04 m/s before the scaling)
                     "loading_velocity": r.get("loading_velocity")}
             results.write_text(json.dumps(cache, indent=1) + "\n")
             print(f"  {min(i + step, len(todo))}/{len(todo)} done", flush=True)
@@ -447,8 +447,7 @@ def tables(cache, seeds, knob_cases=KNOB_CASES, knob_ref: str | None = None) -> 
                 "The reference run repeated with one setting changed (`--only refcheck "
                 "--refchecks NAMES`), against the reference: a time step that should not "
                 "move a converged answer (the floor of any per-seed error), and other "
-                "dampings (0.6, the direct shear example's in sessions 9-16; 0.4, its own "
-                "since session 17).", "",
+                "dampings (0.6, the direct shear example's before 0.4; 0.4, its own).", "",
                 "| case | repeat | difference mean (max) | bias (standard error) | "
                 "per seed [%] | CPU [s] | seeds |",
                 "|---|---|---|---|---|---|---|", *chk]

@@ -7,7 +7,7 @@ bench``). Options: ``--rounds 3``, ``--shear 2e-3`` (m of shear), ``--vtu-every 
 The direct shear example (``examples/direct_shear.toml``, one solver thread) runs through
 ``dfem.labtests.base.run_lab`` with the frames ``dfem run`` writes (a zones and a contacts
 file every ``output.vtu_every`` steps), once with the frames compressed and written at
-once on the solver's thread (``FrameWriter(background=False)``, dfem before session 21)
+once on the solver's thread (``FrameWriter(background=False)``, as dfem first wrote them)
 and once on a writer thread of their own (``background=True``, what ``dfem.run`` uses
 since). The two alternate over ``--rounds`` rounds in one process, so that a drift of the
 shared host's speed falls on both. Per run: the whole loop's wall time (consolidation,
