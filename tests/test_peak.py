@@ -110,3 +110,24 @@ def test_plateau_length_and_drop_are_the_callers():
     short = read_peak(X, flat, 0.95, plateau_length=0.5 * MM).confirmed_index
     assert short < long_
     assert math.isclose(X[long_] - X[short], 0.5 * MM, abs_tol=0.011 * MM)
+
+
+def test_dfem_run_says_when_a_direct_shear_run_has_no_peak():
+    """The one-screen summary names a run without a confirmed peak, and says how a peak
+    was confirmed otherwise."""
+    from dfem.run import summary_text
+
+    res = {"test": "direct_shear", "blocks": 1, "zones": 1, "contacts": 1, "cycles": 1,
+           "time_step": 1e-7, "wall_time_s": 1.0, "setup_time_s": 0.1,
+           "normal_stress": 1e6, "peak_shear_stress": 1.5e6,
+           "shear_displacement_at_peak": 2e-3, "residual_shear_stress": 1.5e6,
+           "dilation_at_peak": 3e-4, "peak_reached": False, "peak_confirmed_by": None,
+           "shear_displacement_at_confirmation": None, "first_peak_shear_stress": None,
+           "max_shear_displacement": 2e-3, "loading_velocity": 0.04}
+    assert "NO PEAK" in summary_text(res) and "2 mm" in summary_text(res)
+    res.update(peak_reached=True, peak_confirmed_by="plateau",
+               shear_displacement_at_confirmation=1.5e-3,
+               first_peak_shear_stress=1.2e6, shear_displacement_at_first_peak=0.8e-3)
+    text = summary_text(res)
+    assert "NO PEAK" not in text and "residual plateau at 1.5 mm" in text
+    assert "first peak" in text and "0.8 mm" in text
