@@ -144,6 +144,10 @@ def _parser() -> argparse.ArgumentParser:
     pp.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="a set-up for every scene of the studies, after their own settings"
                     " (test.* keys: the direct shear scenes only)")
+    pp.add_argument("--against", default=None, metavar="DIR",
+                    help="a finished `dfem paper` run drawn beside this one on every figure")
+    pp.add_argument("--names", default=None, metavar="THIS,OTHER",
+                    help="legend names of this run and the --against run")
     pp.add_argument(
         "--only",
         default=None,
@@ -323,7 +327,8 @@ def _paper(args) -> int:
     only = args.only.split(",") if args.only else None
     r = run_paper(args.out, quick=args.quick, workers=args.workers, only=only,
                   normal_loading=args.normal_loading, seeds=args.seeds, reuse=args.reuse,
-                  sets=args.set)
+                  sets=args.set, against=args.against,
+                  names=tuple(args.names.split(",")) if args.names else ("this run", "against"))
     print(f"{len(r['studies'])} studies in {r['wall_time_s']:.0f} s -> {args.out}/report.md")
     return 0
 

@@ -45,6 +45,7 @@ from dfem.errors import DfemInputError
 from dfem.labtests.calibrate import calibrate
 from dfem.labtests.direct_shear import max_shear_displacement
 from dfem.labtests.envelope import check_seeds, envelope_finish, envelope_tasks
+from dfem.labtests.paper_figures import strength
 from dfem.scene import load_scene, scene_from_dict
 
 PAPER = {
@@ -114,6 +115,8 @@ def run_paper(
     seeds: int = 1,
     reuse: bool = False,
     sets: list[str] | None = None,
+    against: str | Path | None = None,
+    names: tuple[str, str] = ("this run", "against"),
 ) -> dict:
     """Run the studies into ``outdir``; ``normal_loading`` is the direct shear studies'
     ``test.normal_loading``: "platen" (the default, the template's servo platen),
@@ -135,8 +138,18 @@ def run_paper(
     ``sets`` (``KEY=VALUE``, as ``dfem run --set``): a set-up applied to every scene of the
     studies after the study's own settings, e.g. ``test.shear_box="rising"`` or
     ``tessellation.kind="trigon"``; keys under ``test.`` go to the direct shear scenes
-    only, the others to the UCS calibration as well (the same synthetic rock)."""
+    only, the others to the UCS calibration as well (the same synthetic rock).
+
+    ``against``: the folder of another finished ``dfem paper`` run (its results.json);
+    every figure draws its entries beside this run's (dashed, same colour per case), named
+    ``names`` = (this run's, the other's) in the legends."""
     check_seeds(seeds)
+    if len(names) != 2 or not all(isinstance(n, str) and n.strip() for n in names):
+        raise DfemInputError("--names", ",".join(map(str, names)),
+                             "two non-empty names, THIS,OTHER")
+    if against is not None and not (Path(against) / "results.json").is_file():
+        raise DfemInputError("--against", str(against),
+                             "a folder holding a finished `dfem paper` run's results.json")
     user = list(sets or [])
     user_ucs = [x for x in user if not x.strip().startswith("test.")]
     out = Path(outdir)
@@ -157,7 +170,7 @@ def run_paper(
     def env(name, sets, label):
         sc = _ds(base + [f'test.normal_loading="{normal_loading}"'] + sets + user)
         sub = out / name / label
-        entry = {"label": label}
+        entry = {"label": label, "strength": strength(sc)}
         pending.append((entry, sc, sub, envelope_tasks(sc, stresses, sub, seeds=seeds,
                                                        reuse=reuse)))
         return entry
@@ -250,7 +263,12 @@ def run_paper(
     results["runs_reused"] = sum(bool(r.get("reused")) for r in rows)
     results["runs"] = len(rows)
     results["checks"] = checks(results)
-    figures(results, out)
+    other = None
+    if against is not None:
+        other = json.loads((Path(against) / "results.json").read_text())
+        results["against"] = {"folder": str(against), "names": list(names),
+                              "sets": other.get("settings", {}).get("sets", [])}
+    figures(results, out, other, names)
     (out / "results.json").write_text(json.dumps(results, indent=2, default=float) + "\n")
     (out / "report.md").write_text(report(results))
     return results
@@ -394,32 +412,12 @@ def checks(results: dict) -> dict:
     return c
 
 
-def figures(results: dict, out: Path) -> None:
-    from dfem.io.plot import _plt
+def figures(results: dict, out: Path, against: dict | None = None,
+            names: tuple[str, str] = ("this run", "against")) -> None:
+    """The study figures (dfem.labtests.paper_figures.figures)."""
+    from dfem.labtests.paper_figures import figures as draw
 
-    plt = _plt()
-    for name, study in results["studies"].items():
-        if name == "ucs":
-            continue  # calibrate() wrote ucs/calibration.png
-        fig, ax = plt.subplots(figsize=(6, 4.5), dpi=150)
-        for s in study:
-            sn = np.array(s["table"]["normal_stress"]) * 1e-6
-            mean = np.array(s["table"]["peak_mean"]) * 1e-6
-            line, = ax.plot(sn, mean, "o-", label=s["label"])
-            if max(s["table"]["runs"]) > 1:  # the spread over seeds (one standard deviation)
-                ax.errorbar(sn, mean, yerr=np.array(s["table"]["peak_std"]) * 1e-6, fmt="none",
-                            ecolor=line.get_color(), capsize=3, lw=1)
-        if name == "persistence":
-            g = np.linspace(0, max(FULL_STRESSES) * 1.05, 50)
-            ax.plot(g * 1e-6, g * math.tan(math.radians(30)) * 1e-6, "k--", lw=1, label="σ tan 30°")
-        ax.set_xlabel("normal stress [MPa]")
-        ax.set_ylabel("peak shear stress [MPa]")
-        ax.set_title(name.replace("_", " "))
-        ax.grid(alpha=0.3)
-        ax.legend()
-        fig.tight_layout()
-        fig.savefig(out / f"{name}.png")
-        plt.close(fig)
+    draw(results, out, against=against, names=names)
 
 
 def settings() -> dict:
