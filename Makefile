@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.dfem-installed
 OUT ?= out
 
-.PHONY: demo test bench lint meshes clean
+.PHONY: demo test bench peers lint meshes clean
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -24,6 +24,19 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run.py $(BENCH_ARGS)
+
+# The peer benchmark (benchmarks/peers/run.py): Kratos Multiphysics in its own venv, never in
+# dfem's. PEERS_ARGS=--quick for a small mesh only.
+PEER_VENV := .venv-peers
+KRATOS_VERSION ?= 10.4.4
+
+$(PEER_VENV)/bin/python:
+	$(PY) -m venv $(PEER_VENV)
+	$(PEER_VENV)/bin/python -m pip install --quiet "KratosMultiphysics==$(KRATOS_VERSION)" \
+		"KratosStructuralMechanicsApplication==$(KRATOS_VERSION)" numpy
+
+peers: $(STAMP) $(PEER_VENV)/bin/python
+	$(BIN)/python benchmarks/peers/run.py --peer-python $(PEER_VENV)/bin/python $(PEERS_ARGS)
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
