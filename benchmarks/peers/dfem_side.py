@@ -55,11 +55,14 @@ def peer_start(mesh: dict, dt: float) -> np.ndarray:
 
 
 def run(model, dt: float, steps: int, warm: int, repeat: int, threads: int,
-        force_parallel: bool = False, v0: np.ndarray | None = None) -> dict:
+        force_parallel: bool = False, v0: np.ndarray | None = None, extra: int = 0) -> dict:
     """``warm`` + ``repeat`` x ``steps`` steps from rest (initial ``node_v`` ``v0``, zero by
-    default); the best of the ``repeat`` timed segments. Returns wall [s] per segment,
-    displacements, velocities (at t - dt/2, as the leapfrog keeps them), dfem's energy
-    balance and whether the parallel kernels ran."""
+    default), then ``extra`` more timed segments of ``steps`` (timing only: a segment of
+    dfem is short, so one burst of another job on the machine would spoil a best of few);
+    the best of all timed segments. Returns wall [s] per segment and, after the first
+    ``warm + repeat x steps`` steps (the peer's count), displacements, velocities (at
+    t - dt/2, as the leapfrog keeps them), time, dfem's energy balance and whether the
+    parallel kernels ran."""
     import dfem.solver as solver_mod
     from dfem.solver import Solver
 
@@ -75,13 +78,15 @@ def run(model, dt: float, steps: int, warm: int, repeat: int, threads: int,
             st.node_v[:] = v0
         sv.run(st, warm)
         walls = []
-        for _ in range(repeat):
+        out = {}
+        for k in range(repeat + extra):
             t0 = time.perf_counter()
             sv.run(st, steps)
             walls.append(time.perf_counter() - t0)
-        return {"wall": min(walls), "walls": walls, "u": st.node_u(model), "v": st.node_v,
-                "time": st.time, "parallel": sv.use_parallel(),
-                "balance_error": sv.energy()["balance_error"]}
+            if k == repeat - 1:
+                out = {"u": st.node_u(model), "v": np.array(st.node_v), "time": st.time,
+                       "balance_error": sv.energy()["balance_error"]}
+        return {**out, "wall": min(walls), "walls": walls, "parallel": sv.use_parallel()}
     finally:
         solver_mod.PARALLEL_MIN_ZONES = old
         numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)

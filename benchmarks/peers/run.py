@@ -12,7 +12,9 @@ critical step x 0.8). Per mesh size and thread count, interleaved: the peer with
 small-strain element (``SmallDisplacementElement2D3N``) and its total Lagrangian one
 (``TotalLagrangianElement2D3N``), each in a new process started with ``OMP_NUM_THREADS``;
 then dfem in this process with numba's thread count set. Each code runs ``warm`` untimed
-steps, then ``repeat`` timed segments of ``steps`` steps; the best segment counts. Set-up
+steps, then ``repeat`` timed segments of ``steps`` steps; the best segment counts (dfem
+times ``dfem_extra`` more segments after the state that is compared: its segments are
+~100x shorter than the peer's, so a burst of another job spoils more of them). Set-up
 and compile are outside the timed part for both (see ``kratos_worker.py`` and
 ``dfem_side.py`` for what each times). ``OMP_WAIT_POLICY`` is the same for both (both
 thread through OpenMP here: numba's ``omp`` layer, Kratos' OpenMP build); PASSIVE by
@@ -69,6 +71,8 @@ def parse(argv=None):
     p.add_argument("--steps", type=int, default=100, help="steps per timed segment")
     p.add_argument("--warm", type=int, default=5, help="untimed steps first")
     p.add_argument("--repeat", type=int, default=2, help="timed segments (best counts)")
+    p.add_argument("--dfem-extra", type=int, default=8,
+                   help="more timed segments for dfem after the compared state")
     p.add_argument("--elements", default=",".join(ELEMENTS))
     p.add_argument("--omp-wait-policy", default="PASSIVE",
                    help="OMP_WAIT_POLICY for both codes ('' leaves it unset)")
@@ -173,12 +177,14 @@ def main(argv=None):
                                  "threads_asked": th,
                                  "ns_per_element_step": 1e9 * float(r["wall"]) / (a.steps * m),
                                  "setup_s": float(r["setup"])})
-                d = dfem_side.run(model, dt, a.steps, a.warm, a.repeat, th, v0=v0)
+                d = dfem_side.run(model, dt, a.steps, a.warm, a.repeat, th, v0=v0,
+                                  extra=a.dfem_extra)
                 rows.append({"code": "dfem", "elements": m, "threads": th,
                              "parallel_kernels": bool(d["parallel"]),
                              "ns_per_element_step": 1e9 * d["wall"] / (a.steps * m)})
                 if th > 1 and not d["parallel"]:  # below PARALLEL_MIN_ZONES: also forced
-                    dp = dfem_side.run(model, dt, a.steps, a.warm, a.repeat, th, True, v0)
+                    dp = dfem_side.run(model, dt, a.steps, a.warm, a.repeat, th, True, v0,
+                                       a.dfem_extra)
                     rows.append({"code": "dfem, parallel kernels forced", "elements": m,
                                  "threads": th, "parallel_kernels": True,
                                  "ns_per_element_step": 1e9 * dp["wall"] / (a.steps * m)})
@@ -194,7 +200,7 @@ def main(argv=None):
                                                           r["v"])}
                 checks.append(chk)
                 print(json.dumps({k: v for k, v in chk.items() if k != "dt"}), flush=True)
-            zp = dfem_side.zone_pass(model, a.steps, max(a.repeat, 3))
+            zp = dfem_side.zone_pass(model, a.steps, a.repeat + a.dfem_extra)
             rows.append({"code": "dfem zone pass alone", "elements": m, "threads": 1,
                          "ns_per_element_step": 1e9 * zp / (a.steps * m)})
     ratios(rows)
@@ -210,7 +216,8 @@ def main(argv=None):
            "peer": {"python": a.peer_python, "error": peer_error,
                     "version": _peer_version(a.peer_python) if not peer_error else None},
            "specimen": "benchmarks/peers/bar.py", "steps": a.steps, "warm": a.warm,
-           "repeat": a.repeat, "rows": rows, "checks": checks, "sane": ok,
+           "repeat": a.repeat, "dfem_extra": a.dfem_extra, "rows": rows, "checks": checks,
+           "sane": ok,
            "dfem_all_in_over_bare": cyc}
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)
     Path(a.out).write_text(json.dumps(res, indent=1, default=float))
@@ -263,8 +270,8 @@ def table(res) -> str:
         code = r["code"] + (" (serial kernels)" if r.get("parallel_kernels") is False
                             and r["threads"] > 1 else "")
         lines.append(f"| {code} | {r['elements']:,} | {r['threads']} | "
-                     f"{r['ns_per_element_step']:.1f} | {'' if rs is None else f'{rs:.3f}'} | "
-                     f"{'' if rt is None else f'{rt:.3f}'} |")
+                     f"{r['ns_per_element_step']:.1f} | {'' if rs is None else f'{rs:.3g}'} | "
+                     f"{'' if rt is None else f'{rt:.3g}'} |")
     lines.append("")
     for c in res["checks"]:
         s = (f"{c['elements']:,} elements, {c['threads']} thread(s), {c['steps']} steps: dfem "
@@ -272,8 +279,8 @@ def table(res) -> str:
              f"x static), energy error {100 * c['dfem_energy']['balance_error']:.2f} %")
         for el in ELEMENTS:
             if el in c:
-                s += (f"; {ELEMENTS[el]} peer: field differs {100 * c[el]['field_diff']:.2f} %, "
-                      f"tip {100 * c[el]['tip_diff']:.2f} %, energy error "
+                s += (f"; {ELEMENTS[el]} peer: field differs {c[el]['field_diff']:.1e}, "
+                      f"tip {c[el]['tip_diff']:.1e}, energy error "
                       f"{100 * c[el]['energy']['balance_error']:.2f} %")
         lines.append(s)
     lines.append(f"sane (fields within {100 * FIELD_TOL:.1f} %, energy within "
