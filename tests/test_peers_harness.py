@@ -89,3 +89,19 @@ def test_peer_start_gives_the_peers_first_half_step():
     others = np.setdiff1d(np.arange(len(m["x"])), nodes)
     # the zones at rest give forces of rounding size only (F = I up to one ulp)
     assert np.abs(st.node_v[others]).max() < 1e-8 * np.abs(st.node_v[nodes, 0]).max()
+
+
+def _check(field=1e-5, energy=0.003):
+    books = {"balance_error": energy}
+    return {"dfem_energy": books,
+            "SmallDisplacementElement2D3N": {"field_diff": field, "tip_diff": field,
+                                             "energy": books}}
+
+
+def test_sanity_fails_on_disagreement_or_broken_books():
+    import run
+
+    assert run.sanity([_check()])
+    assert not run.sanity([_check(field=2 * run.FIELD_TOL)])
+    assert not run.sanity([_check(energy=2 * run.ENERGY_TOL)])
+    assert not run.sanity([_check(), _check(field=float("nan"))])

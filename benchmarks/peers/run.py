@@ -4,7 +4,10 @@ the same 2D linear-triangle elastic mesh: ns per element-step, 1 and 2 threads, 
 Run: ``make peers`` (makes ``.venv-peers`` with the peer, then runs this), or
 ``.venv/bin/python benchmarks/peers/run.py --peer-python PATH`` with PATH a Python that
 has ``KratosMultiphysics`` and ``KratosStructuralMechanicsApplication``. Writes
-``benchmarks/results/peers.json`` and prints the table. ``--quick`` runs a small mesh only.
+``benchmarks/results/peers.json`` and prints the table. ``--quick`` runs a small mesh only
+(its JSON goes to the temporary folder unless ``--out`` says where). Exit status 0 when
+both codes ran and passed the checks, 1 when a check failed, 2 when the peer did not run
+(dfem's side still runs and is written).
 
 The specimen (``bar.py``): a plane-strain bar pulled at one end from rest, undamped, both
 codes from the same nodes, triangles, loads, supports and time step (dfem's undamped
@@ -78,10 +81,12 @@ def parse(argv=None):
                    help="OMP_WAIT_POLICY for both codes ('' leaves it unset)")
     p.add_argument("--no-cycle", action="store_true", help="skip the all-in / bare ratio")
     p.add_argument("--quick", action="store_true", help="one small mesh, few steps")
-    p.add_argument("--out", default=str(OUT))
+    p.add_argument("--out", default=None, help=f"JSON path (default {OUT.relative_to(ROOT)})")
     a = p.parse_args(argv)
     if a.quick:
         a.sizes, a.steps, a.repeat = "2000", 30, 1
+    if a.out is None:
+        a.out = str(Path(tempfile.gettempdir()) / "dfem_peers_quick.json" if a.quick else OUT)
     return a
 
 
@@ -222,6 +227,7 @@ def main(argv=None):
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)
     Path(a.out).write_text(json.dumps(res, indent=1, default=float))
     print(table(res))
+    print(f"written: {a.out}")
     return res
 
 
@@ -300,4 +306,4 @@ def table(res) -> str:
 
 if __name__ == "__main__":
     r = main()
-    sys.exit(0 if r["sane"] else 1)
+    sys.exit(2 if r["peer"]["error"] else 0 if r["sane"] else 1)
