@@ -9,7 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks" / "peers"))
+PEERS = Path(__file__).resolve().parents[1] / "benchmarks" / "peers"
+sys.path.insert(0, str(PEERS))
 
 import bar  # noqa: E402
 import dfem_side  # noqa: E402
@@ -99,7 +100,12 @@ def _check(field=1e-5, energy=0.003):
 
 
 def test_sanity_fails_on_disagreement_or_broken_books():
-    import run
+    import importlib.util
+
+    # loaded under its own name: benchmarks/run.py is another module called "run"
+    spec = importlib.util.spec_from_file_location("peers_run", PEERS / "run.py")
+    run = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(run)
 
     assert run.sanity([_check()])
     assert not run.sanity([_check(field=2 * run.FIELD_TOL)])
