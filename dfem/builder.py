@@ -133,7 +133,23 @@ class ModelBuilder:
         return np.vstack([m.node_x for m, _, _ in self._meshes])
 
     def nodes_where(self, predicate) -> np.ndarray:
-        """Deformable node indices where ``predicate(x, y)`` holds."""
+        """Deformable node indices where ``predicate(x, y)`` holds.
+
+        Parameters
+        ----------
+        predicate : callable ``(x, y) -> bool array``
+            Called once with the x and y coordinates [m] of every deformable node added so
+            far (two arrays of shape (n,), reference positions), vectorised: use numpy
+            operators, e.g. ``lambda x, y: y < 1e-9`` or ``lambda x, y: np.abs(x) < 0.01``.
+
+        Returns
+        -------
+        (k,) int64 array of node indices (model numbering: the add order of the meshes,
+        see :meth:`add_blocks`), sorted. Raises DfemInputError if no node matches.
+
+        The result (or the predicate itself, a bool mask or an index array) can be given to
+        :meth:`fix`, :meth:`set_velocity` and :meth:`apply_force`.
+        """
         return select_nodes(self.deformable_x(), predicate, "nodes")
 
     def boundary_segments(self, edge: int) -> np.ndarray:

@@ -2,11 +2,13 @@
 
 ``ContactLaw`` (parameters, validation), ``coulomb_update`` / ``update`` (the pure law),
 ``softening_update`` (the linear softening law of ``softening = "linear"``),
+``JointSpec`` (material and aperture of a joint for ``Contacts.build``),
 ``Contacts`` (contact points, buffers, broad phase, cracks), ``run_with_contacts`` (drive a
 :class:`dfem.solver.Solver` with contacts).
 """
 
 from dfem.contact.driver import attach, run_with_contacts
+from dfem.contact.jointspec import JointSpec, joint_specs
 from dfem.contact.laws import (
     FAIL_NONE,
     FAIL_SHEAR,
@@ -30,8 +32,10 @@ __all__ = [
     "MODE_STICK",
     "ContactLaw",
     "Contacts",
+    "JointSpec",
     "attach",
     "coulomb_update",
+    "joint_specs",
     "run_with_contacts",
     "softening_update",
     "update",

@@ -19,6 +19,7 @@ import math
 import numpy as np
 
 from dfem.contact import geometry as geo
+from dfem.contact.jointspec import joint_specs
 from dfem.contact.laws import FAIL_NAMES, FAIL_NONE, MODE_OPEN, MODE_STICK, ContactLaw
 from dfem.errors import DfemInputError, require
 from dfem.kernels import contacts as kc
@@ -97,8 +98,12 @@ class Contacts:
             :func:`dfem.labtests.base.add_specimen`).
         laws : dict name -> ContactLaw (or ``dfem.scene.ContactMaterial`` / dict)
             Must contain "flaw" if any mesh has flaw interfaces and every joint material.
-        joints : sequence of JointSegment-like (``.material``, ``.aperture`` [m]) indexed by
-            the meshes' ``iface_joint``.
+        joints : sequence of :class:`dfem.contact.JointSpec` (or material names, mappings
+            ``{"material", "aperture"}``, or objects with those attributes such as
+            :class:`dfem.geometry.JointSegment`; see :func:`dfem.contact.joint_specs`),
+            indexed by the meshes' ``iface_joint``: entry ``j`` is the material and aperture
+            [m] of joint ``j``. A joint interface without an entry is material "joint",
+            aperture 0.
         default_material : str or None
             Material of new contacts between nodes that are on no interface (specimen
             boundaries, rigid bodies); default "flaw" if given, else the first law. New
@@ -109,6 +114,7 @@ class Contacts:
             New contacts with that body use this material (its residual friction, no
             cohesion or tension) instead of the default: e.g. frictionless shear-box walls.
         """
+        joints = joint_specs(joints)
         laws = dict(laws or {})
         if not laws:
             laws = {"flaw": ContactLaw(name="flaw")}
