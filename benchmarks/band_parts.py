@@ -48,7 +48,7 @@ from _report import cli  # noqa: E402
 from band_model import BASE, SCENE, ZONE, H, _floats  # noqa: E402
 from cycle_parts import Parts, serial  # noqa: E402
 
-from dfem.run import build_test, run_test  # noqa: E402
+from dfem.labtests.run import build_test, run_test  # noqa: E402
 from dfem.scene import load_scene  # noqa: E402
 
 PARTS = ("zones", "nodes", "contact", "cycle", "bare")

@@ -25,7 +25,7 @@ same variant:
   full model: ``full coarse`` must give it to the digit.
 
 Every case is examples/direct_shear.toml with these ``--set`` overrides, one thread, no VTU
-frames, two side by side (:func:`dfem.labtests.sweep.run_tasks`); the shear stress is read
+frames, two side by side (:func:`dfem.studies.sweep.run_tasks`); the shear stress is read
 from its ``history.csv``. Writes
 ``benchmarks/results/band_stiffness.json`` and prints the table of docs/performance.md.
 """
@@ -43,8 +43,8 @@ sys.path.insert(0, str(ROOT))
 
 from _report import cli, header, save  # noqa: E402
 
-from dfem.labtests.sweep import run_tasks, task  # noqa: E402
 from dfem.scene import load_scene  # noqa: E402
+from dfem.studies.sweep import run_tasks, task  # noqa: E402
 
 SCENE = ROOT / "examples" / "direct_shear.toml"
 OUT = ROOT / "benchmarks" / "results" / "band_stiffness.json"

@@ -30,12 +30,12 @@ OUT = ROOT / "benchmarks" / "results" / "contacts.json"
 QUICK = os.environ.get("DFEM_BENCH_QUICK") == "1"
 REPEAT = 3 if QUICK else 5
 
-from dfem.contact import ContactLaw, Contacts  # noqa: E402
-from dfem.contact.driver import run_with_contacts  # noqa: E402
-from dfem.kernels.contacts import repeat_contact_step  # noqa: E402
-from dfem.materials import ElasticMaterial  # noqa: E402
-from dfem.model import ModelBuilder  # noqa: E402
-from dfem.solver import Solver  # noqa: E402
+from dfem.mechanics.contact import ContactLaw, Contacts  # noqa: E402
+from dfem.mechanics.contact.driver import run_with_contacts  # noqa: E402
+from dfem.mechanics.kernels.contacts import repeat_contact_step  # noqa: E402
+from dfem.mechanics.materials import ElasticMaterial  # noqa: E402
+from dfem.mechanics.model import ModelBuilder  # noqa: E402
+from dfem.mechanics.solver import Solver  # noqa: E402
 
 ROCK = ElasticMaterial(young_modulus=4.5e9, poisson_ratio=0.2, density=1200.0)
 FLAW = ContactLaw(name="flaw", normal_stiffness="auto", shear_stiffness="auto",
@@ -44,7 +44,7 @@ FLAW = ContactLaw(name="flaw", normal_stiffness="auto", shear_stiffness="auto",
 
 def voronoi_mesh(width, height, edge, zone):
     from dfem.geometry import tessellate
-    from dfem.mesh import mesh_tessellation
+    from dfem.meshing.zoning import mesh_tessellation
 
     region = np.array([[0, 0], [width, 0], [width, height], [0, height]], float)
     tess = tessellate(region, edge, iterations=20, seed=1)
@@ -55,7 +55,7 @@ def grid_mesh(nbx, nby, per, size):
     """nbx x nby square blocks of ``per`` x ``per`` cells of ``size`` [m]."""
     from contact_fixtures import structured
 
-    from dfem.mesh import split_blocks
+    from dfem.meshing.zoning import split_blocks
 
     x, t = structured(nbx * per * size, nby * per * size, nbx * per, nby * per)
     c = x[t].mean(axis=1)

@@ -23,7 +23,7 @@ On that one state, in one process, one thread:
 Parts and all-in segments are interleaved, ``ROUNDS`` times; every figure is the minimum
 over the rounds (the machine is shared: the minimum is the least disturbed). The all-in /
 bare ratio is the ratio of those minima. Without ``--quick`` a whole default run
-(``dfem.run.run_test`` with output and without pictures) is timed once as well, with the
+(``dfem.labtests.run.run_test`` with output and without pictures) is timed once as well, with the
 broad-phase time it spent (``Contacts.detect_seconds``), and 2 threads are measured.
 """
 
@@ -52,12 +52,12 @@ SEGMENT_STEPS = 2000 if QUICK else 6000
 
 from cycle_parts import Parts  # noqa: E402
 
-import dfem.solver as solver_mod  # noqa: E402
-from dfem.contact.driver import run_with_contacts  # noqa: E402
+import dfem.mechanics.solver as solver_mod  # noqa: E402
+from dfem.mechanics.contact.driver import run_with_contacts  # noqa: E402
 
 
 def build_lab(threads=1):
-    from dfem.run import build_test
+    from dfem.labtests.run import build_test
     from dfem.scene import load_scene
 
     # stopped at 2 mm, the length the per-run figures of docs/performance.md are quoted at
@@ -122,7 +122,7 @@ def output_costs(lab, tmp):
 def full_run(threads=1):
     """One whole default run as ``dfem run`` does it (output, no pictures): (result,
     seconds from the start of the loop to the result, detection seconds, rebuilds)."""
-    from dfem.run import build_test, run_test
+    from dfem.labtests.run import build_test, run_test
     from dfem.scene import load_scene
 
     # stopped at 2 mm, the length the per-run figures of docs/performance.md are quoted at
@@ -370,7 +370,8 @@ def write_table(res: dict) -> None:
     fr = res.get("full_run")
     if fr:
         lines += ["", f"A whole default run timed once in the same process "
-                  f"(`dfem.run.run_test`, output, no pictures): {fr['cycles']:,} cycles in "
+                  f"(`dfem.labtests.run.run_test`, output, no pictures): "
+                  f"{fr['cycles']:,} cycles in "
                   f"{fr['wall_s']:.1f} s = {fr['ns_per_zone_cycle']:.1f} ns per zone-cycle, "
                   f"{fr['over_bare']:.2f}x the bare kernel measured just before and after "
                   f"(the loop time `wall_time_s` of `result.json`: "

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dfem.build import mesh_scene
+from dfem.meshing.scene_mesh import mesh_scene
 from dfem.scene import load_scene
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -22,10 +22,10 @@ ROOT = HERE.parent
 def main() -> dict:
     import numba
 
-    from dfem.contact.driver import run_with_contacts
     from dfem.io.render import write_run_pictures
     from dfem.io.vtu import FrameWriter
     from dfem.labtests.direct_shear import build
+    from dfem.mechanics.contact.driver import run_with_contacts
     from dfem.scene import load_scene
 
     scene = load_scene(ROOT / "examples/direct_shear.toml")

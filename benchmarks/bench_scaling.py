@@ -20,7 +20,7 @@ other, on the built state (from rest, servo loading the platen):
   3 runs interleaved with the bare kernel on the same zones (zone forces + node update +
   local damping only, benchmarks/cycle_parts.py);
 * **2 threads**: the same cycle with 2 threads (the parallel kernels from
-  ``dfem.solver.PARALLEL_MIN_ZONES`` zones up, serial below);
+  ``dfem.mechanics.solver.PARALLEL_MIN_ZONES`` zones up, serial below);
 * **detection**: one broad-phase rebuild (compaction + detect) on the state; its share of
   the cycle time is modelled as ``t_rebuild / (K t_cycle + t_rebuild)`` with K the cycles
   per rebuild of a whole default direct shear run (``benchmarks/results/cycle.json``,
@@ -57,12 +57,12 @@ BUDGET_S = 0.6 if QUICK else 1.5  #: seconds per timed run
 
 from cycle_parts import Parts  # noqa: E402
 
-import dfem.solver as solver_mod  # noqa: E402
-from dfem.contact.driver import run_with_contacts  # noqa: E402
+import dfem.mechanics.solver as solver_mod  # noqa: E402
+from dfem.mechanics.contact.driver import run_with_contacts  # noqa: E402
 
 
 def build(target: int):
-    from dfem.run import build_test
+    from dfem.labtests.run import build_test
     from dfem.scene import load_scene
 
     area = target / ZONES_PER_M2

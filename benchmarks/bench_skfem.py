@@ -14,7 +14,7 @@ Cases (the set-ups of tests/test_mechanics_static.py and tests/test_mechanics_ki
   zones a/8 and a/16 at the hole; dfem with local damping and mass scaling.
 
 The reference is the static solution of the same mesh by scikit-fem
-(:func:`dfem.fem.static_solve`: assembly of ``linear_elasticity``, ``condense``, sparse
+(:func:`dfem.meshing.fem.static_solve`: assembly of ``linear_elasticity``, ``condense``, sparse
 direct ``solve``), timed from the mesh arrays to the displacements (best of 3). dfem's time
 runs from ``Solver(model)`` (time step, masses) through ``Solver.run`` in chunks of
 ``CHECK`` steps; after each chunk the error ``max |u - u_skfem| / max |u_skfem|`` is
@@ -45,10 +45,10 @@ TIME_CAP_S = 10.0 if QUICK else 30.0  #: stop a dfem run after this much solver 
 
 from mechanics_fixtures import TOP, gmsh_quarter_hole, gmsh_rect, rect_blockmesh, rock  # noqa: E402
 
-from dfem.blockmesh import BlockMesh  # noqa: E402
-from dfem.fem import static_solve  # noqa: E402
-from dfem.model import ModelBuilder  # noqa: E402
-from dfem.solver import Solver  # noqa: E402
+from dfem.mechanics.model import ModelBuilder  # noqa: E402
+from dfem.mechanics.solver import Solver  # noqa: E402
+from dfem.meshing.blockmesh import BlockMesh  # noqa: E402
+from dfem.meshing.fem import static_solve  # noqa: E402
 
 
 def uniaxial(h):

@@ -22,11 +22,11 @@ import numba
 import numpy as np
 from numba import njit
 
-from dfem import solver as solver_mod
-from dfem.blockmesh import BlockMesh
-from dfem.materials import ElasticMaterial
-from dfem.model import ModelBuilder
-from dfem.solver import Solver
+from dfem.mechanics import solver as solver_mod
+from dfem.mechanics.materials import ElasticMaterial
+from dfem.mechanics.model import ModelBuilder
+from dfem.mechanics.solver import Solver
+from dfem.meshing.blockmesh import BlockMesh
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "benchmarks" / "results" / "zones.json"
@@ -155,10 +155,10 @@ FIRST_STEP = r"""
 import time
 t0 = time.perf_counter()
 import numpy as np
-from dfem.blockmesh import BlockMesh
-from dfem.materials import ElasticMaterial
-from dfem.model import ModelBuilder
-from dfem.solver import Solver
+from dfem.meshing.blockmesh import BlockMesh
+from dfem.mechanics.materials import ElasticMaterial
+from dfem.mechanics.model import ModelBuilder
+from dfem.mechanics.solver import Solver
 x = np.array([[0., 0.], [1., 0.], [1., 1.], [0., 1.]]); t = np.array([[0, 1, 2], [0, 2, 3]])
 b = ModelBuilder(); b.add_blocks(BlockMesh.from_blocks([(x, t)]), ElasticMaterial(1e9, .2, 2e3))
 b.fix([0, 1]); m = b.finalize(); s = m.state(); sv = Solver(m)

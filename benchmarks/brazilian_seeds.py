@@ -12,7 +12,7 @@ running maximum before the peak (a split that the run went on past shows here), 
 cracks at the end of the run (tension and shear) and the loop time. The summary gives the
 mean, the sample standard deviation, the standard error of the mean and the ratio of the
 mean to the flaws' own tensile strength (``materials.flaw.tensile_strength``). Runs
-single-threaded, two side by side (:func:`dfem.labtests.sweep.run_tasks`). Writes
+single-threaded, two side by side (:func:`dfem.studies.sweep.run_tasks`). Writes
 ``benchmarks/results/brazilian_seeds.json``.
 """
 
@@ -30,8 +30,8 @@ sys.path.insert(0, str(ROOT))
 
 from _report import cli, header, save  # noqa: E402
 
-from dfem.labtests.sweep import run_tasks, task  # noqa: E402
 from dfem.scene import load_scene  # noqa: E402
+from dfem.studies.sweep import run_tasks, task  # noqa: E402
 
 SCENE = ROOT / "examples" / "brazilian.toml"
 OUT = ROOT / "benchmarks" / "results" / "brazilian_seeds.json"

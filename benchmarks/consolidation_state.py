@@ -16,7 +16,7 @@ measured both. For each run this reads from ``result.json`` and
 (at the start of shearing) against its median between 0.1 and 0.5 mm of shear, the
 normal displacement after 20 um and 100 um of shear (a settled specimen barely dilates
 there) and ``dilation_at_peak``. The runs are examples/direct_shear.toml with no VTU
-frames, single-threaded, two side by side (:func:`dfem.labtests.sweep.run_tasks`). Writes
+frames, single-threaded, two side by side (:func:`dfem.studies.sweep.run_tasks`). Writes
 ``benchmarks/results/consolidation_state.json`` and prints a markdown table.
 """
 
@@ -34,8 +34,8 @@ sys.path.insert(0, str(ROOT))
 
 from _report import cli, header, save  # noqa: E402
 
-from dfem.labtests.sweep import run_tasks, task  # noqa: E402
 from dfem.scene import load_scene  # noqa: E402
+from dfem.studies.sweep import run_tasks, task  # noqa: E402
 
 SCENE = ROOT / "examples" / "direct_shear.toml"
 OUT = ROOT / "benchmarks" / "results" / "consolidation_state.json"

@@ -4,7 +4,8 @@ kernel alone and a whole direct shear cycle, measured interleaved in one run.
 Run: ``.venv/bin/python benchmarks/contact_integration.py`` (about a minute; not part of
 ``make bench``). One thread. Writes ``benchmarks/results/contact_integration.json``.
 
-1. ``kernel``: :func:`dfem.kernels.contacts.contact_step` on the bonded Voronoi assembly of
+1. ``kernel``: :func:`dfem.mechanics.kernels.contacts.contact_step` on the bonded Voronoi assembly
+of
    ``bench_contacts.py`` (0.3 x 0.3 m, 7 mm blocks, 2.5 mm zones), ns per contact-cycle,
    best of ROUNDS rounds; each round times lumped then consistent on the same state.
 2. ``direct_shear``: the example (examples/direct_shear.toml) built once per integration,
@@ -34,7 +35,7 @@ MODES = ("lumped", "consistent")
 def kernel() -> dict:
     from bench_contacts import bonded_model, voronoi_mesh
 
-    from dfem.kernels.contacts import repeat_contact_step
+    from dfem.mechanics.kernels.contacts import repeat_contact_step
 
     mesh = voronoi_mesh(0.3, 0.3, 7e-3, 2.5e-3)
     model, c = bonded_model(mesh)
@@ -61,7 +62,7 @@ def kernel() -> dict:
 
 
 def direct_shear() -> dict:
-    from dfem.run import build_test
+    from dfem.labtests.run import build_test
     from dfem.scene import load_scene
 
     labs = {}
@@ -73,7 +74,7 @@ def direct_shear() -> dict:
         if lab.prepare is not None:
             lab.prepare(lab.state)
         labs[mode] = lab
-    from dfem.contact.driver import run_with_contacts
+    from dfem.mechanics.contact.driver import run_with_contacts
 
     best = dict.fromkeys(MODES, np.inf)
     for mode in MODES:  # compile / warm

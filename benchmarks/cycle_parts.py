@@ -6,14 +6,15 @@ steps), on COPIES of the state and contact arrays of a model, so each part sees 
 state as the whole cycle and nothing it does leaks into the next measurement:
 
 * ``zones``: corotational zone forces scattered into the nodes, by the kernel the serial
-  step uses (:func:`dfem.kernels.zones.zone_forces_soa`);
+  step uses (:func:`dfem.mechanics.kernels.zones.zone_forces_soa`);
 * ``nodes``: the deformable node update (forces, local damping, velocity and position,
-  energy books), by the kernel the serial step uses (:func:`dfem.kernels.step.nodes_vec`);
-* ``bodies``: rigid bodies and their slaved nodes (:func:`dfem.kernels.step.bodies_update`);
-* ``contacts``: the per-step contact kernel (:func:`dfem.kernels.contacts.contact_step`:
+  energy books), by the kernel the serial step uses (:func:`dfem.mechanics.kernels.step.nodes_vec`);
+* ``bodies``: rigid bodies and their slaved nodes
+(:func:`dfem.mechanics.kernels.step.bodies_update`);
+* ``contacts``: the per-step contact kernel (:func:`dfem.mechanics.kernels.contacts.contact_step`:
   update, law, scatter, rebuild check);
-* ``cycle``: :func:`dfem.kernels.step.run_steps`, the whole step as the solver runs it;
-* ``detection``: one broad-phase rebuild (:func:`dfem.kernels.contacts.detect` on copies);
+* ``cycle``: :func:`dfem.mechanics.kernels.step.run_steps`, the whole step as the solver runs it;
+* ``detection``: one broad-phase rebuild (:func:`dfem.mechanics.kernels.contacts.detect` on copies);
 * ``bare``: the bare kernel of ``bench_zones.py`` (zone forces + node update + local
   damping, nothing else) on the model's own zones;
 * ``bare_vec``: the same work written for AVX2 (:func:`bare_kernel_vec`): dfem's
@@ -30,11 +31,11 @@ import numba
 import numpy as np
 from numba import njit
 
-import dfem.solver  # noqa: F401  (import order: dfem.kernels.contacts needs it first)
-from dfem.kernels import contacts as kc
-from dfem.kernels import step as ks
-from dfem.kernels import zones as kz
-from dfem.kernels.zones import zone_forces_soa
+import dfem.mechanics.solver  # noqa: F401  (import order: dfem.mechanics.kernels.contacts needs it first)
+from dfem.mechanics.kernels import contacts as kc
+from dfem.mechanics.kernels import step as ks
+from dfem.mechanics.kernels import zones as kz
+from dfem.mechanics.kernels.zones import zone_forces_soa
 
 #: contact arrays the kernel writes (indices into Contacts.kernel_args())
 MUTABLE_CONTACT = (0, 1, 2, 3, 4, 5, 11, 13, 14, 15, 16)
@@ -107,7 +108,7 @@ def _bare_nodes(dt, mass2, free, x, v, f, alpha):
     """Node update of :func:`bare_kernel_vec`: x, y as one flat loop with a per-DOF mass
     ``mass2`` and no branches (a ``free`` factor of 0 or 1 per DOF instead of skipping fixed
     nodes), so that it vectorises (an index ``k >> 1`` into per-node masses would keep it
-    scalar, as in :func:`dfem.kernels.step._nodes_flat`)."""
+    scalar, as in :func:`dfem.mechanics.kernels.step._nodes_flat`)."""
     xf = x.reshape(-1)
     vf = v.reshape(-1)
     ff = f.reshape(-1)
@@ -123,10 +124,10 @@ def _bare_nodes(dt, mass2, free, x, v, f, alpha):
 @njit(cache=True)
 def bare_kernel_vec(nsteps, dt, tri, zin, zout, mass2, x, v, f, free, alpha):
     """The bare kernel at its best on this machine (AVX2): dfem's vectorised zone pass
-    (:func:`dfem.kernels.zones.zone_forces_soa`, without the strain energy), then a
+    (:func:`dfem.mechanics.kernels.zones.zone_forces_soa`, without the strain energy), then a
     branch-free node update with local damping. Nothing else: no energies, contacts, bodies
     or prescribed velocities. ``zin`` holds the zones' fixed rows
-    (:func:`dfem.kernels.zones.zone_soa_arrays`)."""
+    (:func:`dfem.mechanics.kernels.zones.zone_soa_arrays`)."""
     for _ in range(nsteps):
         zone_forces_soa(tri, zin, zout, x, f, False)
         _bare_nodes(dt, mass2, free, x, v, f, alpha)

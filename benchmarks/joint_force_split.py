@@ -15,8 +15,9 @@ specimen's right side), the middle; and the joint material against every other o
     python benchmarks/joint_force_split.py [--every 10] [--end 0.006] [--set KEY=VALUE ...]
 
 The kernel before the fix is reproduced with ``git checkout 9382b61 --
-dfem/kernels/contacts.py dfem/contact/state.py dfem/io/checkpoint.py`` (and the numba
-caches of dfem/kernels and dfem/contact deleted, docs/theory.md 10.5).
+dfem/mechanics/kernels/contacts.py dfem/mechanics/contact/state.py dfem/io/checkpoint.py`` (and
+the numba
+caches of dfem/mechanics/kernels and dfem/mechanics/contact deleted, docs/theory.md 10.5).
 """
 
 from __future__ import annotations
@@ -31,9 +32,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-import dfem.contact  # noqa: E402,F401  (before the kernels: a circular import otherwise)
-import dfem.kernels.contacts as kc  # noqa: E402
-from dfem.run import build_test, run_test  # noqa: E402
+import dfem.mechanics.contact  # noqa: E402,F401  (before the kernels: a circular import otherwise)
+import dfem.mechanics.kernels.contacts as kc  # noqa: E402
+from dfem.labtests.run import build_test, run_test  # noqa: E402
 from dfem.scene import load_scene  # noqa: E402
 
 CASE = ["specimen.width=0.08", "specimen.height=0.04", "tessellation.edge_length=5e-3",

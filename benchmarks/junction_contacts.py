@@ -19,9 +19,9 @@ from __future__ import annotations
 
 import argparse
 
-from dfem.contact.driver import run_with_contacts
 from dfem.labtests.direct_shear import outline_wall_sides
-from dfem.run import build_test
+from dfem.labtests.run import build_test
+from dfem.mechanics.contact.driver import run_with_contacts
 from dfem.scene import load_scene
 
 SCENE = "examples/direct_shear.toml"

@@ -6,7 +6,7 @@ not part of ``make bench``). Options: ``--seeds 1``, ``--persistence 0.5,0.7``,
 written JSON.
 
 On the paper run's persistence scenes (examples/direct_shear.toml with the sections 6-8
-properties of :data:`dfem.labtests.paper.SERIES_30`) the strength does not fall from
+properties of :data:`dfem.studies.paper.SERIES_30`) the strength does not fall from
 k = 0.5 to k = 0.7 at 0.3 MPa on seed 1 (docs/labtests.md, "The paper's studies,
 measured"). This runs those scenes with the example's settings and with the converged
 reference of docs/performance.md ("Speed against error": 1.6 mm zones, a constant
@@ -15,7 +15,7 @@ peak, where it is, whether the curve peaked within ``max_shear_displacement``, a
 shear stress at a few shear displacements (``history.csv``). If the reference orders
 k = 0.5 above k = 0.7 where the defaults do not, the defaults' discretisation is what
 reverses the order; if it does not, the model itself does. Runs single-threaded, two side
-by side (:func:`dfem.labtests.sweep.run_tasks`). Writes
+by side (:func:`dfem.studies.sweep.run_tasks`). Writes
 ``benchmarks/results/k_order_reference.json``.
 
 Over many tessellations (``--settings example --seeds 1,2,...``) the table ends with the
@@ -41,10 +41,10 @@ sys.path.insert(0, str(ROOT))
 
 from _report import cli, header, save  # noqa: E402
 
-from dfem.labtests.compare import paired  # noqa: E402
-from dfem.labtests.paper import SERIES_30  # noqa: E402
-from dfem.labtests.sweep import run_tasks, task  # noqa: E402
 from dfem.scene import load_scene  # noqa: E402
+from dfem.studies.compare import paired  # noqa: E402
+from dfem.studies.paper import SERIES_30  # noqa: E402
+from dfem.studies.sweep import run_tasks, task  # noqa: E402
 
 SCENE = ROOT / "examples" / "direct_shear.toml"
 OUT = ROOT / "benchmarks" / "results" / "k_order_reference.json"

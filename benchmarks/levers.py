@@ -9,7 +9,7 @@ SETUP[,OTHER] A.json ...`` the means over seeds per k with the paired difference
 neighbouring k (and SETUP - OTHER at k = 0).
 
 Every run is the paper run's persistence scene (examples/direct_shear.toml with the
-sections 6-8 properties, :data:`dfem.labtests.paper.SERIES_30`) at persistence k and
+sections 6-8 properties, :data:`dfem.studies.paper.SERIES_30`) at persistence k and
 normal stress sigma_n, with a set-up's overrides on top, run to its confirmed peak or to
 the default ``max_shear_displacement`` (10 % of the width; dfem.labtests.peak). Per
 set-up the report gives the share of runs that peak, each run's peak, where, how it was
@@ -32,10 +32,10 @@ sys.path.insert(0, str(ROOT))
 
 from _report import cli, header, save  # noqa: E402
 
-from dfem.labtests.compare import paired  # noqa: E402
-from dfem.labtests.paper import SERIES_30  # noqa: E402
-from dfem.labtests.sweep import run_tasks, task  # noqa: E402
 from dfem.scene import load_scene  # noqa: E402
+from dfem.studies.compare import paired  # noqa: E402
+from dfem.studies.paper import SERIES_30  # noqa: E402
+from dfem.studies.sweep import run_tasks, task  # noqa: E402
 
 SCENE = ROOT / "examples" / "direct_shear.toml"
 OUT = ROOT / "benchmarks" / "results" / "levers.json"

@@ -22,7 +22,7 @@ sys.path.insert(0, str(ROOT))
 
 from _report import cli, header, save  # noqa: E402
 
-from dfem.run import run_scene  # noqa: E402
+from dfem.labtests.run import run_scene  # noqa: E402
 from dfem.scene import load_scene  # noqa: E402
 
 OUT = ROOT / "benchmarks" / "results" / "peak_stop_cost.json"

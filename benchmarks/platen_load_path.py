@@ -32,7 +32,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 RESULTS = ROOT / "benchmarks" / "results" / "platen_load_path.json"
-#: the paper run's persistence scene (dfem.labtests.paper, section 6 properties)
+#: the paper run's persistence scene (dfem.studies.paper, section 6 properties)
 PAPER_SETS = [
     "output.vtu_every=0", "solver.threads=1", "materials.flaw.friction_angle=30.0",
     "materials.flaw.tensile_strength=1.0e6", "materials.joint.friction_angle=30.0",
@@ -43,7 +43,7 @@ EVERY = 0.25e-3  #: [m] of shear between the recorded rows
 
 def run_one(loading: str, k: float, sn: float, shear: float, seed: int,
             sets: tuple = ()) -> dict:
-    from dfem.run import build_test, run_test
+    from dfem.labtests.run import build_test, run_test
     from dfem.scene import load_scene
 
     scene = load_scene(ROOT / "examples" / "direct_shear.toml", PAPER_SETS + [

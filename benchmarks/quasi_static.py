@@ -22,8 +22,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from dfem.labtests.sweep import run_tasks, task  # noqa: E402
 from dfem.scene import load_scene  # noqa: E402
+from dfem.studies.sweep import run_tasks, task  # noqa: E402
 
 CASES = {
     "direct_shear": ("direct_shear.toml", "shear_velocity", "peak_shear_stress"),

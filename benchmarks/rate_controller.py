@@ -47,7 +47,7 @@ GROWTH = 1.1
 
 def run_one(seed: int, target: float, fmin: float, velocity: float) -> dict:
     from dfem.labtests.base import run_lab
-    from dfem.run import build_test
+    from dfem.labtests.run import build_test
     from dfem.scene import load_scene
 
     sc = load_scene(ROOT / "examples" / "ucs.toml",

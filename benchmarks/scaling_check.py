@@ -19,8 +19,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from dfem.labtests.sweep import run_tasks, task  # noqa: E402
 from dfem.scene import load_scene  # noqa: E402
+from dfem.studies.sweep import run_tasks, task  # noqa: E402
 
 C, T, SN = 1.2e6, 1.1e6, 1.2e6
 

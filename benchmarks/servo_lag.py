@@ -35,9 +35,9 @@ def run(case):
 
     import numpy as np
 
-    import dfem.builder as builder
+    import dfem.mechanics.builder as builder
     from dfem.io.history import read_history_csv
-    from dfem.run import build_test, run_test
+    from dfem.labtests.run import build_test, run_test
     from dfem.scene import load_scene
 
     # integral_steps defaults to SERVO_INTEGRAL_FACTOR / gain_factor (0.2): set it per run

@@ -46,8 +46,8 @@ def _patch(variant: str) -> None:
     """Give the base and the platen their own contact material (and, for "glued", bond the
     contacts they start with)."""
     import dfem.labtests.direct_shear as ds
-    from dfem.contact import ContactLaw, Contacts
     from dfem.labtests import base
+    from dfem.mechanics.contact import ContactLaw, Contacts
 
     if variant in ("template", "traction"):  # (traction: a scene key, no patch)
         return
@@ -68,7 +68,8 @@ def _patch(variant: str) -> None:
     ds.body_contacts = body_contacts
     if variant != "glued":
         return
-    import dfem.kernels.contacts as kc  # (after dfem.contact: a circular import otherwise)
+    # (after dfem.mechanics.contact: a circular import otherwise)
+    import dfem.mechanics.kernels.contacts as kc
 
     build = Contacts.build.__func__
 
@@ -98,7 +99,7 @@ def _patch(variant: str) -> None:
 
 def run_variant(variant: str, normal_stress: float, shear: float, k: float = 0.0) -> dict:
     _patch(variant)
-    from dfem.run import build_test, run_test
+    from dfem.labtests.run import build_test, run_test
     from dfem.scene import load_scene
 
     scene = load_scene(ROOT / "examples" / "direct_shear.toml", [

@@ -22,8 +22,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from dfem.labtests.sweep import run_tasks, task  # noqa: E402
 from dfem.scene import load_scene  # noqa: E402
+from dfem.studies.sweep import run_tasks, task  # noqa: E402
 
 RESULTS = ROOT / "benchmarks" / "results" / "stability_map.json"
 ALPHAS = (0.5, 0.7, 0.8, 0.9)

@@ -20,7 +20,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from dfem.build import tessellate_scene  # noqa: E402
+from dfem.meshing.scene_mesh import tessellate_scene  # noqa: E402
 from dfem.scene import load_scene  # noqa: E402
 
 STEPS = (0, 2, 3, 5, 10, 20, 100)

@@ -20,9 +20,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-import dfem.contact  # noqa: E402,F401  (before the kernels: a circular import otherwise)
-import dfem.kernels.contacts as kc  # noqa: E402
-from dfem.run import build_test, run_test  # noqa: E402
+import dfem.mechanics.contact  # noqa: E402,F401  (before the kernels: a circular import otherwise)
+import dfem.mechanics.kernels.contacts as kc  # noqa: E402
+from dfem.labtests.run import build_test, run_test  # noqa: E402
 from dfem.scene import load_scene  # noqa: E402
 
 SN = 2.4e6

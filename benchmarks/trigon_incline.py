@@ -23,11 +23,11 @@ sys.path.insert(0, str(ROOT / "tests"))
 
 from contact_fixtures import ROCK, run, single  # noqa: E402
 
-from dfem.contact import ContactLaw, Contacts  # noqa: E402
 from dfem.geometry import tessellate  # noqa: E402
-from dfem.mesh import mesh_tessellation  # noqa: E402
-from dfem.model import ModelBuilder  # noqa: E402
-from dfem.solver import Solver  # noqa: E402
+from dfem.mechanics.contact import ContactLaw, Contacts  # noqa: E402
+from dfem.mechanics.model import ModelBuilder  # noqa: E402
+from dfem.mechanics.solver import Solver  # noqa: E402
+from dfem.meshing.zoning import mesh_tessellation  # noqa: E402
 
 G, PHI, THETA, HB = 9.81, 30.0, 40.0, 0.05
 #: (kind, block edge [m], zone size [m], flaw kn [Pa/m]; ks = kn / 2)

@@ -31,9 +31,9 @@ import shapely
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-import dfem.contact  # noqa: E402,F401  (import order: the contact package before the kernels)
-from dfem.contact.driver import run_with_contacts  # noqa: E402
-from dfem.run import build_test  # noqa: E402
+import dfem.mechanics.contact  # noqa: E402,F401  (import order: the contact package before the kernels)
+from dfem.labtests.run import build_test  # noqa: E402
+from dfem.mechanics.contact.driver import run_with_contacts  # noqa: E402
 from dfem.scene import load_scene  # noqa: E402
 
 BASE = ["materials.flaw.cohesion=0", "materials.flaw.tensile_strength=0",

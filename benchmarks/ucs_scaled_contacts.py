@@ -33,9 +33,9 @@ CHUNK = 500
 def record(f: float) -> dict:
     """Run the UCS with c, T times f: the contact states after every chunk, the first
     failures (scaled values: stresses / f, strain / f)."""
-    import dfem.contact  # noqa: F401  (the contact package before the kernels)
-    from dfem.contact.driver import run_with_contacts
-    from dfem.run import build_test
+    import dfem.mechanics.contact  # noqa: F401  (the contact package before the kernels)
+    from dfem.labtests.run import build_test
+    from dfem.mechanics.contact.driver import run_with_contacts
     from dfem.scene import load_scene
 
     lab = build_test(load_scene(ROOT / "examples" / "ucs.toml", [

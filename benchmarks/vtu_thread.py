@@ -8,7 +8,7 @@ The direct shear example (``examples/direct_shear.toml``, one solver thread) run
 ``dfem.labtests.base.run_lab`` with the frames ``dfem run`` writes (a zones and a contacts
 file every ``output.vtu_every`` steps), once with the frames compressed and written at
 once on the solver's thread (``FrameWriter(background=False)``, as dfem first wrote them)
-and once on a writer thread of their own (``background=True``, what ``dfem.run`` uses
+and once on a writer thread of their own (``background=True``, what ``dfem.labtests.run`` uses
 since). The two alternate over ``--rounds`` rounds in one process, so that a drift of the
 shared host's speed falls on both. Per run: the whole loop's wall time (consolidation,
 shear, frames, the final frame included; what a user waits for before the pictures),
@@ -40,7 +40,7 @@ MODES = {"at once": False, "writer thread": True}
 def one(background: bool, shear: float, every: int) -> dict:
     from dfem.io.vtu import FrameWriter
     from dfem.labtests.base import run_lab
-    from dfem.run import build_test
+    from dfem.labtests.run import build_test
     from dfem.scene import load_scene
 
     scene = load_scene(SCENE, [f"test.max_shear_displacement={shear}", "solver.threads=1",

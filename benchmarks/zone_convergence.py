@@ -8,7 +8,7 @@ finest, the one the others are compared with), ``--cases k0.5_sn0.3,k0_sn0.3,k0_
 
 Every run is examples/direct_shear.toml (its velocity, damping and mass scaling) with
 ``mesh.zone_size``, ``solver.contact_integration``, the case's normal stress, persistence
-and seed set, one thread, no VTU frames (:func:`dfem.labtests.sweep.run_tasks`). For each
+and seed set, one thread, no VTU frames (:func:`dfem.studies.sweep.run_tasks`). For each
 integration, case and zone size the table gives the bias (mean over the seeds of the peak
 against the same seed's peak at the finest zones of the same integration) with its
 standard error, and the mean loop time (wall; the two workers share the machine). A second
@@ -31,8 +31,8 @@ sys.path.insert(0, str(ROOT))
 
 from _report import cli, header, save  # noqa: E402
 
-from dfem.labtests.sweep import run_tasks, task  # noqa: E402
 from dfem.scene import load_scene  # noqa: E402
+from dfem.studies.sweep import run_tasks, task  # noqa: E402
 
 SCENE = ROOT / "examples" / "direct_shear.toml"
 OUT = ROOT / "benchmarks" / "results" / "zone_convergence.json"

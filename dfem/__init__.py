@@ -43,7 +43,11 @@ from dfem import jit_cache as _jit_cache  # noqa: E402
 # numba's cache keyed by the kernels' source, set before any kernel module is imported
 _jit_cache.configure()
 
+from dfem import _moved  # noqa: E402
 from dfem.errors import DfemInputError  # noqa: E402, F401 (public: in __all__)
+
+# the paths of the modules that moved into the stage subpackages, for one release
+_moved.install()
 
 #: public name -> (module, attribute); attribute None: the module itself
 _LAZY = {
@@ -52,33 +56,33 @@ _LAZY = {
     "load_scene": ("dfem.scene", "load_scene"),
     "scene_from_dict": ("dfem.scene", "scene_from_dict"),
     # meshing
-    "mesh_scene": ("dfem.build", "mesh_scene"),
-    "MeshedScene": ("dfem.build", "MeshedScene"),
-    "BlockMesh": ("dfem.blockmesh", "BlockMesh"),
+    "mesh_scene": ("dfem.meshing.scene_mesh", "mesh_scene"),
+    "MeshedScene": ("dfem.meshing.scene_mesh", "MeshedScene"),
+    "BlockMesh": ("dfem.meshing.blockmesh", "BlockMesh"),
     "read_gmsh_blocks": ("dfem.io.meshfiles", "read_gmsh_blocks"),
     # mechanics
-    "ElasticMaterial": ("dfem.materials", "ElasticMaterial"),
-    "ModelBuilder": ("dfem.model", "ModelBuilder"),
-    "Model": ("dfem.model", "Model"),
-    "State": ("dfem.model", "State"),
-    "ContactLaw": ("dfem.contact", "ContactLaw"),
-    "Contacts": ("dfem.contact", "Contacts"),
-    "JointSpec": ("dfem.contact", "JointSpec"),
-    "Solver": ("dfem.solver", "Solver"),
-    "run_with_contacts": ("dfem.contact", "run_with_contacts"),
+    "ElasticMaterial": ("dfem.mechanics.materials", "ElasticMaterial"),
+    "ModelBuilder": ("dfem.mechanics.model", "ModelBuilder"),
+    "Model": ("dfem.mechanics.model", "Model"),
+    "State": ("dfem.mechanics.model", "State"),
+    "ContactLaw": ("dfem.mechanics.contact", "ContactLaw"),
+    "Contacts": ("dfem.mechanics.contact", "Contacts"),
+    "JointSpec": ("dfem.mechanics.contact", "JointSpec"),
+    "Solver": ("dfem.mechanics.solver", "Solver"),
+    "run_with_contacts": ("dfem.mechanics.contact", "run_with_contacts"),
     # laboratory tests
     "LabTest": ("dfem.labtests.base", "LabTest"),
     "ucs": ("dfem.labtests.ucs", None),
     "direct_shear": ("dfem.labtests.direct_shear", None),
     "brazilian": ("dfem.labtests.brazilian", None),
     "biaxial": ("dfem.labtests.biaxial", None),
-    "build_test": ("dfem.run", "build_test"),
-    "run_test": ("dfem.run", "run_test"),
-    "run_scene": ("dfem.run", "run_scene"),
+    "build_test": ("dfem.labtests.run", "build_test"),
+    "run_test": ("dfem.labtests.run", "run_test"),
+    "run_scene": ("dfem.labtests.run", "run_scene"),
     # studies
-    "envelope": ("dfem.labtests.envelope", "envelope"),
-    "biaxial_envelope": ("dfem.labtests.biaxial_envelope", "biaxial_envelope"),
-    "calibrate": ("dfem.labtests.calibrate", "calibrate"),
+    "envelope": ("dfem.studies.envelope", "envelope"),
+    "biaxial_envelope": ("dfem.studies.biaxial_envelope", "biaxial_envelope"),
+    "calibrate": ("dfem.studies.calibrate", "calibrate"),
     # reading a run folder
     "load_run": ("dfem.io.load", "load_run"),
     "Run": ("dfem.io.load", "Run"),

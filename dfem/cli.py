@@ -159,8 +159,8 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _mesh(scene_path: str, out: str, sets: list[str]) -> int:
-    from dfem.build import mesh_scene
     from dfem.io.results import write_mesh_outputs
+    from dfem.meshing.scene_mesh import mesh_scene
     from dfem.scene import load_scene
 
     scene = load_scene(scene_path, sets)
@@ -176,7 +176,13 @@ def _mesh(scene_path: str, out: str, sets: list[str]) -> int:
 
 def _run(scene_path: str, out: str, sets: list[str], quiet: bool = False,
          checkpoint_every: int = 0, resume: bool = False) -> int:
-    from dfem.run import build_test, check_checkpoint_every, load_resume, run_test, summary_text
+    from dfem.labtests.run import (
+        build_test,
+        check_checkpoint_every,
+        load_resume,
+        run_test,
+        summary_text,
+    )
     from dfem.scene import load_scene
 
     scene = load_scene(scene_path, sets)
@@ -184,7 +190,7 @@ def _run(scene_path: str, out: str, sets: list[str], quiet: bool = False,
     ckpt = load_resume(out) if resume else False
     import warnings
 
-    from dfem.guards import DfemWarning
+    from dfem.mechanics.guards import DfemWarning
 
     seen: set[str] = set()
 
@@ -223,8 +229,8 @@ def _run(scene_path: str, out: str, sets: list[str], quiet: bool = False,
 
 
 def _envelope(args) -> int:
-    from dfem.labtests.envelope import envelope, parse_stresses
     from dfem.scene import load_scene
+    from dfem.studies.envelope import envelope, parse_stresses
 
     scene = load_scene(args.scene, args.set)
     sn = parse_stresses(args.normal_stress)
@@ -244,8 +250,8 @@ def _envelope(args) -> int:
 
 
 def _biaxial_envelope(args) -> int:
-    from dfem.labtests.biaxial_envelope import biaxial_envelope, parse_confining
     from dfem.scene import load_scene
+    from dfem.studies.biaxial_envelope import biaxial_envelope, parse_confining
 
     scene = load_scene(args.scene, args.set)
     s3 = parse_confining(args.confining_stress)
@@ -286,7 +292,7 @@ def _biaxial_envelope(args) -> int:
 
 def _compare(args) -> int:
     from dfem.io.results import write_json
-    from dfem.labtests.compare import compare, table
+    from dfem.studies.compare import compare, table
 
     result = compare(args.a, args.b)
     if args.json:
@@ -302,8 +308,8 @@ def _compare(args) -> int:
 
 
 def _calibrate(args) -> int:
-    from dfem.labtests.calibrate import calibrate
     from dfem.scene import load_scene
+    from dfem.studies.calibrate import calibrate
 
     scene = load_scene(args.scene, args.set)
     r = calibrate(scene, args.target_ucs, args.out, param=args.param, workers=args.workers)
@@ -318,7 +324,7 @@ def _calibrate(args) -> int:
 
 
 def _paper(args) -> int:
-    from dfem.labtests.paper import run_paper
+    from dfem.studies.paper import run_paper
 
     only = args.only.split(",") if args.only else None
     r = run_paper(args.out, quick=args.quick, workers=args.workers, only=only,
@@ -330,7 +336,7 @@ def _paper(args) -> int:
 
 def _demo(out: str, sets: list[str]) -> int:
     """The default direct shear test: its mesh files, then the run with results and pictures."""
-    from dfem.examples_data import default_scene_path
+    from dfem.io.examples_data import default_scene_path
 
     scene = str(default_scene_path())
     rc = _mesh(scene, out, sets)
@@ -338,7 +344,7 @@ def _demo(out: str, sets: list[str]) -> int:
 
 
 def _meshes(check: bool) -> int:
-    from dfem.standard_meshes import regenerate
+    from dfem.io.standard_meshes import regenerate
 
     changed = regenerate(check=check)
     if check and changed:

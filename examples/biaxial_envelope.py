@@ -13,8 +13,8 @@ workflow in seconds; its numbers are not the rock's. Writes ``biaxial_envelope.c
 import os
 from pathlib import Path
 
-from dfem.labtests.biaxial_envelope import biaxial_envelope, shear_strength
 from dfem.scene import load_scene
+from dfem.studies.biaxial_envelope import biaxial_envelope, shear_strength
 
 SMALL = bool(os.environ.get("DFEM_EXAMPLE_SMALL"))
 OUT = Path(os.environ.get("DFEM_EXAMPLE_OUT", "out/examples/biaxial_envelope"))

@@ -9,8 +9,8 @@ values, two normal stresses and 0.3 mm of shear, to show the workflow in seconds
 import os
 from pathlib import Path
 
-from dfem.labtests.envelope import envelope
 from dfem.scene import load_scene
+from dfem.studies.envelope import envelope
 
 SMALL = bool(os.environ.get("DFEM_EXAMPLE_SMALL"))
 HERE = Path(__file__).resolve().parent

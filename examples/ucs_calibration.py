@@ -12,7 +12,7 @@ runs it: 7 mm blocks, normal stresses 0.3 to 2.4 MPa; minutes on two cores). Wit
 import os
 from pathlib import Path
 
-from dfem.labtests.paper import run_paper
+from dfem.studies.paper import run_paper
 
 SMALL = bool(os.environ.get("DFEM_EXAMPLE_SMALL"))
 OUT = Path(os.environ.get("DFEM_EXAMPLE_OUT", "out/examples/ucs_calibration"))

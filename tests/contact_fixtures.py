@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from dfem.blockmesh import BlockMesh
 from dfem.geometry.tessellation import JOINT
-from dfem.materials import ElasticMaterial
-from dfem.mesh import split_blocks
+from dfem.mechanics.materials import ElasticMaterial
+from dfem.meshing.blockmesh import BlockMesh
+from dfem.meshing.zoning import split_blocks
 
 ROCK = ElasticMaterial(young_modulus=4.5e9, poisson_ratio=0.2, density=1200.0)
 
@@ -56,7 +56,7 @@ def single(width, height, nx, ny, x0=0.0, y0=0.0) -> BlockMesh:
 
 def run(solver, state, contacts, steps, *, chunk=500, probe=None):
     """Run with contacts; returns the list of ``probe(state)`` values after every chunk."""
-    from dfem.contact.driver import run_with_contacts
+    from dfem.mechanics.contact.driver import run_with_contacts
 
     rows = []
     cb = None if probe is None else (lambda s: rows.append(probe(s)))

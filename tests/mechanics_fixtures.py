@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dfem.blockmesh import BlockMesh
+from dfem.meshing.blockmesh import BlockMesh
 
 # edge codes of rectangle outlines made here
 BOTTOM, RIGHT, TOP, LEFT = 0, 1, 2, 3
@@ -135,6 +135,6 @@ def report(case: str, **values) -> None:
 
 def rock(plane: str = "strain"):
     """The rock of the paper-sized tests: E = 10 GPa, nu = 0.25, rho = 2600 kg/m^3."""
-    from dfem.materials import ElasticMaterial
+    from dfem.mechanics.materials import ElasticMaterial
 
     return ElasticMaterial(10e9, 0.25, 2600.0, plane=plane)

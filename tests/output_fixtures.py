@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dfem.materials import ElasticMaterial
+from dfem.mechanics.materials import ElasticMaterial
 
 ROCK = ElasticMaterial(young_modulus=4.5e9, poisson_ratio=0.2, density=1200.0)
 FLAW = dict(normal_stiffness=4e12, shear_stiffness=2e12, cohesion=1.0e6,
@@ -19,11 +19,11 @@ W, H = 0.04, 0.02  # specimen [m]
 def build(steps: int = 600, *, seed: int = 2):
     """(model, state, contacts, solver, mesh) after ``steps`` steps of pulling."""
     from dfem import geometry
-    from dfem.contact import ContactLaw, Contacts
-    from dfem.contact.driver import run_with_contacts
-    from dfem.mesh import mesh_tessellation
-    from dfem.model import ModelBuilder
-    from dfem.solver import Solver
+    from dfem.mechanics.contact import ContactLaw, Contacts
+    from dfem.mechanics.contact.driver import run_with_contacts
+    from dfem.mechanics.model import ModelBuilder
+    from dfem.mechanics.solver import Solver
+    from dfem.meshing.zoning import mesh_tessellation
 
     tess = geometry.tessellate(geometry.rectangle(W, H), 8e-3, iterations=20, seed=seed)
     mesh = mesh_tessellation(tess, 4e-3)

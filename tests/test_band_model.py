@@ -14,10 +14,10 @@ import pytest
 import shapely
 from test_geometry import assert_tiling
 
-from dfem.build import band_region, mesh_scene, outer_blocks, tessellate_scene
 from dfem.errors import DfemInputError
 from dfem.geometry import FLAW
 from dfem.geometry.voronoi import REACH_FRACTION, reaches_into
+from dfem.meshing.scene_mesh import band_region, mesh_scene, outer_blocks, tessellate_scene
 from dfem.scene import load_scene
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -155,7 +155,7 @@ def _key(p):
 def test_band_alone_keeps_the_voronoi_blocks_with_4x_zones_outside():
     """band_width alone: outer = "voronoi" and mesh.outer_zone_size = 4 x zone_size (the
     setting measured within 3 % of the full model; whole outer blocks were 9-19 % off)."""
-    from dfem.build import block_zone_sizes
+    from dfem.meshing.scene_mesh import block_zone_sizes
 
     band = mesh_scene(scene(f"tessellation.band_width={0.5 * H}"))
     full = mesh_scene(scene())
@@ -238,9 +238,9 @@ def test_grading_coarsens_the_band_away_from_the_gap_only():
 
 
 def test_outline_contacts_are_bonded_flaws():
-    from dfem.builder import ModelBuilder
-    from dfem.contact import Contacts
     from dfem.labtests.base import contact_laws, elastic
+    from dfem.mechanics.builder import ModelBuilder
+    from dfem.mechanics.contact import Contacts
 
     s = scene(*BAND, "mesh.outer_zone_size=0.01")
     meshed = mesh_scene(s)
@@ -316,7 +316,7 @@ def test_outer_coarse_merges_groups_of_outer_blocks():
     # deterministic: the same scene twice, the same blocks
     assert np.array_equal(tessellate_scene(coarse).vertices, tc.vertices)
     # the zones outside are coarser by default, as for "voronoi"
-    from dfem.build import block_zone_sizes
+    from dfem.meshing.scene_mesh import block_zone_sizes
 
     assert set(np.round(block_zone_sizes(coarse, tc) / coarse.mesh.zone_size, 12)) == {1.0, 4.0}
 
@@ -328,7 +328,7 @@ SHORT = ["tessellation.edge_length=0.012", "mesh.zone_size=0.006", "output.vtu_e
 
 
 def test_short_band_direct_shear_runs(tmp_path):
-    from dfem.run import run_scene
+    from dfem.labtests.run import run_scene
 
     short = [*SHORT, "test.max_shear_displacement=2e-4"]
     band = scene(*short, f"tessellation.band_width={0.5 * H}", "mesh.outer_zone_size=0.012")
@@ -345,7 +345,7 @@ def test_short_band_direct_shear_runs(tmp_path):
 
 def _contacts_of(s):
     """Build a scene's direct shear test; (lab, outer mask per mesh block)."""
-    from dfem.run import build_test
+    from dfem.labtests.run import build_test
 
     lab = build_test(s)
     outer = outer_blocks(s, lab.meshed.tessellation)
@@ -386,7 +386,7 @@ def test_outer_rigid_blocks_keep_the_flaws_as_bonded_contacts():
 def test_short_rigid_band_direct_shear_runs(tmp_path):
     """A short run of the rigid band model: it drops most zones, carries load and
     conserves energy."""
-    from dfem.run import run_scene
+    from dfem.labtests.run import run_scene
 
     short = [*SHORT, "test.max_shear_displacement=3e-4"]
     s = scene(*short, f"tessellation.band_width={0.3 * H}", 'tessellation.outer="rigid"')
@@ -415,9 +415,9 @@ def test_coarse_rule_on_the_examples(example, sets):
     COARSE_SEGMENT x mesh.zone_size, so no point gets a consistent side and the kernel
     takes its lumped path. The band model of the example has such segments.
     ``pytest -s -k coarse_rule`` prints the longest segment and the share above the cut."""
-    from dfem.contact.state import kc  # the kernels as the contacts import them
     from dfem.labtests.base import COARSE_SEGMENT
-    from dfem.run import build_test
+    from dfem.labtests.run import build_test
+    from dfem.mechanics.contact.state import kc  # the kernels as the contacts import them
 
     s = load_scene(ROOT / "examples" / example, sets)
     assert s.solver.contact_integration == "coarse"  # the default

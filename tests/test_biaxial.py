@@ -30,7 +30,7 @@ import numpy as np
 import pytest
 
 from dfem.errors import DfemInputError
-from dfem.run import build_test, run_scene, run_test
+from dfem.labtests.run import build_test, run_scene, run_test
 from dfem.scene import load_scene
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -16,13 +16,13 @@ import numpy as np
 import pytest
 
 from dfem.errors import DfemInputError
-from dfem.labtests.biaxial_envelope import (
+from dfem.scene import load_scene
+from dfem.studies.biaxial_envelope import (
     biaxial_envelope,
     mohr_coulomb_fit,
     parse_confining,
     shear_strength,
 )
-from dfem.scene import load_scene
 
 ROOT = Path(__file__).resolve().parents[1]
 EX = ROOT / "examples"

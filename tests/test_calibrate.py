@@ -13,8 +13,8 @@ from pathlib import Path
 import pytest
 
 from dfem.cli import main
-from dfem.labtests.calibrate import calibrate
 from dfem.scene import load_scene
+from dfem.studies.calibrate import calibrate
 
 ROOT = Path(__file__).resolve().parents[1]
 BETA, PHI = 60.0, 30.0

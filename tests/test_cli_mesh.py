@@ -101,7 +101,7 @@ def test_api_raises_same_message():
 
 
 def test_standard_meshes_regenerate_unchanged():
-    from dfem.standard_meshes import regenerate
+    from dfem.io.standard_meshes import regenerate
 
     assert regenerate(check=True) == []
 

@@ -8,7 +8,7 @@ import pytest
 
 from dfem.cli import main
 from dfem.errors import DfemInputError
-from dfem.labtests.compare import compare, table
+from dfem.studies.compare import compare, table
 
 FIELDS = ["normal_stress", "seed", "peak_shear_stress", "peak_reached"]
 

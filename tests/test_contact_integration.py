@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 from contact_fixtures import ROCK, stacked, structured
 
-from dfem.contact import ContactLaw, Contacts
 from dfem.errors import DfemInputError
-from dfem.kernels.contacts import P_CONS, contact_step
-from dfem.mesh import split_blocks
-from dfem.model import ModelBuilder
+from dfem.mechanics.contact import ContactLaw, Contacts
+from dfem.mechanics.kernels.contacts import P_CONS, contact_step
+from dfem.mechanics.model import ModelBuilder
+from dfem.meshing.zoning import split_blocks
 
 KN, KS = 2.0e12, 1.0e12  # Pa/m
 STRONG = dict(normal_stiffness=KN, shear_stiffness=KS, cohesion=1e9, tensile_strength=1e9,

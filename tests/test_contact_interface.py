@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 from contact_fixtures import ROCK, stacked
 
-from dfem.contact import ContactLaw, Contacts
-from dfem.kernels.contacts import contact_step
-from dfem.kernels.zones import zone_forces_scatter
-from dfem.loading import segment_forces
-from dfem.model import ModelBuilder
+from dfem.mechanics.contact import ContactLaw, Contacts
+from dfem.mechanics.kernels.contacts import contact_step
+from dfem.mechanics.kernels.zones import zone_forces_scatter
+from dfem.mechanics.loading import segment_forces
+from dfem.mechanics.model import ModelBuilder
 
 KN, KS = 2.0e12, 1.0e12  # Pa/m
 STRONG = dict(normal_stiffness=KN, shear_stiffness=KS, cohesion=1e9, tensile_strength=1e9,
@@ -120,7 +120,7 @@ def test_negative_aperture_and_missing_material_are_input_errors():
 
 
 def test_auto_stiffness_is_eq7_from_the_interface_dzmin():
-    from dfem.mesh import eq7_normal_stiffness
+    from dfem.meshing.zoning import eq7_normal_stiffness
 
     mesh = stacked(0.1, 0.1, 4, 2)
     b = ModelBuilder()

@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 from contact_fixtures import ROCK, block_force, run, stacked
 
-from dfem.contact import FAIL_TENSION, MODE_OPEN, ContactLaw, Contacts
-from dfem.model import ModelBuilder
-from dfem.solver import Solver
+from dfem.mechanics.contact import FAIL_TENSION, MODE_OPEN, ContactLaw, Contacts
+from dfem.mechanics.model import ModelBuilder
+from dfem.mechanics.solver import Solver
 
 W = 0.1  # interface length [m]
 KN, KS = 1.0e10, 0.5e10  # Pa/m

@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 from contact_fixtures import ROCK, run, single, stacked
 
-from dfem.contact import ContactLaw, Contacts
-from dfem.kernels import contacts as kc
-from dfem.model import ModelBuilder
-from dfem.solver import Solver
+from dfem.mechanics.contact import ContactLaw, Contacts
+from dfem.mechanics.kernels import contacts as kc
+from dfem.mechanics.model import ModelBuilder
+from dfem.mechanics.solver import Solver
 
 LAW = ContactLaw(name="flaw", normal_stiffness=1e10, shear_stiffness=5e9, cohesion=1e5,
                  friction_angle=30.0, tensile_strength=5e4)
@@ -110,7 +110,7 @@ def test_parallel_blocked_step_with_contacts_equals_serial(monkeypatch):
     node block on every step but the last of a chunk, which goes node by node: both are
     exercised. It agrees with the serial step to round-off, not to the bit: the zone forces
     are added per node in CSR order and the books summed per block."""
-    import dfem.solver as solver_mod
+    import dfem.mechanics.solver as solver_mod
 
     out = []
     for threads in (1, 2):

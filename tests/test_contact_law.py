@@ -5,7 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from dfem.contact import (
+from dfem.errors import DfemInputError
+from dfem.mechanics.contact import (
     FAIL_NONE,
     FAIL_SHEAR,
     FAIL_TENSION,
@@ -16,7 +17,6 @@ from dfem.contact import (
     coulomb_update,
     update,
 )
-from dfem.errors import DfemInputError
 
 KN, KS = 1.0e10, 5.0e9  # Pa/m
 LAW = ContactLaw(normal_stiffness=KN, shear_stiffness=KS, cohesion=1.0e6, friction_angle=30.0,

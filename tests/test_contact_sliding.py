@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from contact_fixtures import ROCK, block_force, run, single
 
-from dfem.contact import MODE_SLIP, ContactLaw, Contacts
-from dfem.model import ModelBuilder
-from dfem.solver import Solver
+from dfem.mechanics.contact import MODE_SLIP, ContactLaw, Contacts
+from dfem.mechanics.model import ModelBuilder
+from dfem.mechanics.solver import Solver
 
 G = 9.81
 KN, KS = 1.0e10, 0.5e10  # Pa/m
@@ -221,7 +221,7 @@ def test_block_rests_on_a_rigid_platen():
 def test_solver_run_includes_attached_contacts():
     """After ``attach``, ``Solver.run`` (with histories) runs the contacts and refreshes
     them between chunks: the dropped block lands as through run_with_contacts."""
-    from dfem.contact.driver import attach
+    from dfem.mechanics.contact.driver import attach
 
     model, up = _model(0.3, 0.1, gap=0.03, gravity=(0.0, -G))
     c = Contacts.build(model, [], {"flaw": FRICTION})
@@ -240,7 +240,7 @@ def test_sliding_passes_from_one_block_onto_the_next():
     the corner), with no loss of support and no penetration."""
     from contact_fixtures import structured
 
-    from dfem.mesh import split_blocks
+    from dfem.meshing.zoning import split_blocks
 
     sn, V, zone = 1.0e6, 1.0, 0.025
     x, t = structured(0.4, H, 16, 2)

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from dfem.run import run_scene
+from dfem.labtests.run import run_scene
 from dfem.scene import load_scene
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -46,7 +46,7 @@ def test_persistent_joint_peak_is_friction(loading):
         "output.history_every=200",
         f'test.normal_loading="{loading}"',
     ])
-    from dfem.run import build_test, run_test
+    from dfem.labtests.run import build_test, run_test
 
     lab = build_test(scene)
     res = run_test(lab, None, progress=False, pictures=False)
@@ -81,7 +81,7 @@ def test_persistent_joint_does_not_snag_at_block_junctions():
     sn = 0.9e6
     scene = _persistent_joint_scene(sn, [
         "tessellation.seed=3", "test.max_shear_displacement=8.5e-4", "solver.threads=1"])
-    from dfem.run import build_test, run_test
+    from dfem.labtests.run import build_test, run_test
 
     lab = build_test(scene)
     run_test(lab, None, progress=False, pictures=False)
@@ -230,7 +230,7 @@ def test_tilting_platen_carries_no_moment():
     up the overturning moment of the shear load, the tilting one turns instead and carries
     none. The moment is the platen's reaction torque per unit width at the end of 0.5 mm of
     shear, in N m/m."""
-    from dfem.run import build_test, run_test
+    from dfem.labtests.run import build_test, run_test
 
     moments, rotation = {}, {}
     for loading in ("platen", "tilting_platen"):
@@ -262,7 +262,7 @@ def test_every_outline_side_facing_a_box_wall_has_a_wall_contact(sets):
     such nodes (2 on the left face of seed 3, between the upper wall's contacts 1.9 mm
     apart) had no wall contact and could sink into the wall."""
     from dfem.labtests.direct_shear import outline_wall_sides
-    from dfem.run import build_test
+    from dfem.labtests.run import build_test
 
     scene = load_scene(ROOT / "examples" / "direct_shear.toml",
                        ["output.vtu_every=0", "solver.threads=1", *sets])
@@ -282,7 +282,7 @@ def test_a_run_stops_at_the_row_that_confirms_its_peak():
         *COARSE,
     ])
     assert scene.test.max_shear_displacement is None
-    from dfem.run import build_test, run_test
+    from dfem.labtests.run import build_test, run_test
 
     lab = build_test(scene)
     res = run_test(lab, None, progress=False, pictures=False)
@@ -313,7 +313,7 @@ def test_rising_box_walls_follow_the_top(loading):
         "materials.flaw.cohesion=0.3e6",
         "materials.flaw.tensile_strength=0.3e6",
     ])
-    from dfem.run import build_test, run_test
+    from dfem.labtests.run import build_test, run_test
 
     lab = build_test(scene)
     res = run_test(lab, None, progress=False, pictures=False)

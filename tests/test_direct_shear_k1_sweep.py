@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dfem.run import build_test, run_test
+from dfem.labtests.run import build_test, run_test
 from dfem.scene import load_scene
 
 ROOT = Path(__file__).resolve().parents[1]

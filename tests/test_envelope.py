@@ -4,8 +4,8 @@ from pathlib import Path
 
 import pytest
 
-from dfem.labtests.envelope import analytic_branches, envelope
 from dfem.scene import load_scene
+from dfem.studies.envelope import analytic_branches, envelope
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -143,8 +143,8 @@ def test_a_script_using_only_import_dfem(tmp_path):
 
 def test_joint_specs_forms():
     import dfem
-    from dfem.contact import joint_specs
     from dfem.geometry import JointSegment
+    from dfem.mechanics.contact import joint_specs
 
     J = dfem.JointSpec
     seg = JointSegment((0.0, 0.0), (1.0, 0.0), aperture=1e-4, material="rough")

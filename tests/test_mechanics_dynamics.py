@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 from mechanics_fixtures import gmsh_rect, rect_blockmesh, report, rock, structured_rect
 
-from dfem.blockmesh import BlockMesh
-from dfem.fem import element_stiffness, zone_stress
-from dfem.model import ModelBuilder
-from dfem.solver import InstabilityError, Solver
+from dfem.mechanics.model import ModelBuilder
+from dfem.mechanics.solver import InstabilityError, Solver
+from dfem.meshing.blockmesh import BlockMesh
+from dfem.meshing.fem import element_stiffness, zone_stress
 
 
 def test_p_wave_arrival():

@@ -7,13 +7,13 @@ import numpy as np
 import pytest
 from mechanics_fixtures import TOP, gmsh_rect, rect_blockmesh, rock, structured_rect
 
-from dfem.blockmesh import BlockMesh
 from dfem.errors import DfemInputError
-from dfem.fem import p1_operators, zone_stress
-from dfem.loading import polygon_properties
-from dfem.materials import ElasticMaterial
-from dfem.model import ModelBuilder
-from dfem.solver import Solver
+from dfem.mechanics.loading import polygon_properties
+from dfem.mechanics.materials import ElasticMaterial
+from dfem.mechanics.model import ModelBuilder
+from dfem.mechanics.solver import Solver
+from dfem.meshing.blockmesh import BlockMesh
+from dfem.meshing.fem import p1_operators, zone_stress
 
 
 def _block_model(**solver_kw):
@@ -122,7 +122,7 @@ def test_model_is_frozen_and_loops_cover_rigid_bodies():
 
 def test_parallel_kernel_equals_serial():
     """The prange path (zones -> gather) and the serial scatter path agree."""
-    from dfem import solver as solver_mod
+    from dfem.mechanics import solver as solver_mod
 
     x, t = gmsh_rect(1.0, 1.0, 0.05)
     b = ModelBuilder()
@@ -148,7 +148,7 @@ def test_parallel_kernel_equals_serial():
 
 
 def test_zone_kernel_matches_python_function():
-    from dfem.kernels.zones import zone_forces_scatter
+    from dfem.mechanics.kernels.zones import zone_forces_scatter
 
     m = _block_model()
     rng = np.random.default_rng(0)
@@ -164,7 +164,7 @@ def test_vectorised_zone_kernel_is_bit_identical():
     """The serial step's zone kernel (row arrays, AVX2) gives zone_forces_scatter's forces
     and energy to the bit: the same operations per zone, the same order of additions per
     node. Exact equality, no tolerance: anything else would change every run's numbers."""
-    from dfem.kernels import zones as kz
+    from dfem.mechanics.kernels import zones as kz
 
     m = _block_model()
     rng = np.random.default_rng(1)
@@ -185,8 +185,8 @@ def test_vectorised_node_pass_is_bit_identical():
     """The node update of a contact step with local damping (flat vectorised pass, then the
     books summed in node order) gives nodes_ser's positions, velocities and energy books to
     the bit, free and prescribed DOFs alike. Exact equality, no tolerance."""
-    from dfem.kernels import step as ks
-    from dfem.solver import Solver
+    from dfem.mechanics.kernels import step as ks
+    from dfem.mechanics.solver import Solver
 
     m = _block_model()
     sv = Solver(m, damping="local", damping_coefficient=0.8)

@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 from mechanics_fixtures import gmsh_quarter_hole, report, rock
 
-from dfem.blockmesh import BlockMesh
-from dfem.fem import static_solve, zone_stress
-from dfem.model import ModelBuilder
-from dfem.solver import Solver
+from dfem.mechanics.model import ModelBuilder
+from dfem.mechanics.solver import Solver
+from dfem.meshing.blockmesh import BlockMesh
+from dfem.meshing.fem import static_solve, zone_stress
 
 A, L, SIGMA = 1.0, 20.0, 1e6
 H_HOLE = (A / 4, A / 8, A / 16)

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from mechanics_fixtures import TOP, gmsh_rect, rect_blockmesh, report, rock
 
-from dfem.fem import static_solve, zone_stress
-from dfem.model import ModelBuilder
-from dfem.solver import Solver
+from dfem.mechanics.model import ModelBuilder
+from dfem.mechanics.solver import Solver
+from dfem.meshing.fem import static_solve, zone_stress
 
 W, H = 1.0, 2.0
 
@@ -66,7 +66,7 @@ def test_patch_uniform_strain(rect_mesh, grad_u):
 
 def test_patch_internal_forces_direct(rect_mesh):
     """All nodes on a linear field: interior nodal forces vanish (to round-off)."""
-    from dfem.kernels.zones import zone_forces_scatter
+    from dfem.mechanics.kernels.zones import zone_forces_scatter
 
     b = ModelBuilder()
     b.add_blocks(rect_mesh, material=rock())

@@ -6,10 +6,10 @@ import sys
 import numpy as np
 import pytest
 
-from dfem.blockmesh import BlockMesh
 from dfem.errors import DfemInputError
 from dfem.geometry.tessellation import JOINT, Tessellation
-from dfem.mesh import (
+from dfem.meshing.blockmesh import BlockMesh
+from dfem.meshing.zoning import (
     eq7_normal_stiffness,
     mesh_tessellation,
     node_tributary_lengths,
@@ -179,7 +179,7 @@ def test_user_file_errors(tmp_path):
 
 def test_import_dfem_is_light():
     code = (
-        "import sys, dfem, dfem.scene, dfem.mesh, dfem.build;"
+        "import sys, dfem, dfem.scene, dfem.meshing.zoning, dfem.meshing.scene_mesh;"
         "print(sorted(m for m in ('gmsh', 'pyvista', 'meshio', 'matplotlib') if m in sys.modules))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

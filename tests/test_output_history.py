@@ -76,7 +76,7 @@ def test_load_run_reads_everything_lazily(tmp_path):
 
     model, state, contacts, solver, _ = build(steps=0)
     w = FrameWriter(tmp_path, every=100)
-    from dfem.contact.driver import run_with_contacts
+    from dfem.mechanics.contact.driver import run_with_contacts
 
     with HistoryWriter(tmp_path / "history.csv", COLS) as h:
         for _ in range(3):

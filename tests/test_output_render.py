@@ -170,8 +170,8 @@ def test_write_run_pictures_writes_all_and_survives_a_broken_renderer(broken, tm
 
 
 def test_crack_growth_gif_from_written_frames(broken, tmp_path):
-    from dfem.contact.driver import run_with_contacts
     from dfem.io.vtu import FrameWriter
+    from dfem.mechanics.contact.driver import run_with_contacts
 
     model, state, contacts, solver, _ = build(steps=0)
     w = FrameWriter(tmp_path, every=200)

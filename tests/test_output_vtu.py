@@ -7,11 +7,11 @@ import pytest
 from output_fixtures import ROCK, build
 from scipy.linalg import polar
 
-from dfem.blockmesh import BlockMesh
 from dfem.io.fields import STATE_NAMES, contact_arrays, zone_stress_fields
 from dfem.io.vtu import FrameWriter, PvdSeries, zones_mesh
-from dfem.kernels.zones import zone_force_one
-from dfem.model import ModelBuilder
+from dfem.mechanics.kernels.zones import zone_force_one
+from dfem.mechanics.model import ModelBuilder
+from dfem.meshing.blockmesh import BlockMesh
 
 meshio = pytest.importorskip("meshio")
 
@@ -19,7 +19,7 @@ meshio = pytest.importorskip("meshio")
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
     """Run the fixture 600 steps, writing a frame every 200 steps; keep what was written."""
-    from dfem.contact.driver import run_with_contacts
+    from dfem.mechanics.contact.driver import run_with_contacts
 
     folder = tmp_path_factory.mktemp("run")
     model, state, contacts, solver, _ = build(steps=0)
@@ -229,7 +229,7 @@ def test_frames_on_the_writer_thread_are_those_written_at_once(tmp_path):
     """background=True (what `dfem run` uses) writes the same bytes as writing each frame
     at once, although the solver changes the state in place while the thread compresses,
     and run.pvd lists every frame after write_final."""
-    from dfem.contact.driver import run_with_contacts
+    from dfem.mechanics.contact.driver import run_with_contacts
 
     folders = {}
     for background in (False, True):

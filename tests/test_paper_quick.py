@@ -2,7 +2,7 @@
 
 import json
 
-from dfem.labtests.paper import run_paper
+from dfem.studies.paper import run_paper
 
 
 def test_paper_quick_subset(tmp_path):
@@ -28,7 +28,7 @@ def test_paper_quick_subset(tmp_path):
     assert t1["table"]["peak_mean"] == k0["table"]["peak_mean"]
     assert "run once" in report
     # every run settled before shearing, and the report would list one that did not
-    from dfem.labtests.paper import report as render
+    from dfem.studies.paper import report as render
 
     rows = [r for s in data["studies"]["persistence"] for r in s["rows"]]
     assert all(r["consolidation_settled"] for r in rows)
@@ -117,7 +117,7 @@ def test_paper_quick_sets_a_set_up(tmp_path, monkeypatch):
     """--set reaches every direct shear run (test.* keys only those) and the UCS
     calibration (other keys), and the report names it; the report counts the runs with a
     peak."""
-    import dfem.labtests.paper as paper
+    import dfem.studies.paper as paper
 
     seen = []
     real = paper.calibrate

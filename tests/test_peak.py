@@ -115,7 +115,7 @@ def test_plateau_length_and_drop_are_the_callers():
 def test_dfem_run_says_when_a_direct_shear_run_has_no_peak():
     """The one-screen summary names a run without a confirmed peak, and says how a peak
     was confirmed otherwise."""
-    from dfem.run import summary_text
+    from dfem.labtests.run import summary_text
 
     res = {"test": "direct_shear", "blocks": 1, "zones": 1, "contacts": 1, "cycles": 1,
            "time_step": 1e-7, "wall_time_s": 1.0, "setup_time_s": 0.1,

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import pytest
 
-from dfem.run import run_scene
+from dfem.labtests.run import run_scene
 from dfem.scene import load_scene
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -65,7 +65,7 @@ def test_halving_the_default_velocity_changes_the_peak_by_under_2_percent(name):
 def test_ucs_at_full_size_halving_the_default_velocity_changes_the_ucs_by_under_2_percent():
     """The example UCS scene as users run it (7 mm blocks, 2 mm zones), at its default
     platen velocity and at half of it, side by side on two processes."""
-    from dfem.labtests.sweep import run_tasks, task
+    from dfem.studies.sweep import run_tasks, task
 
     scene = load_scene(EX / "ucs.toml", QUIET)
     v = scene.test.platen_velocity

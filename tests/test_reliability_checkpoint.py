@@ -86,7 +86,7 @@ def test_ucs_resume_api_and_checkpoint_is_plain_data(tmp_path, approach, soft):
     with an approach stage (0.4 m/s, then 0.2) too, whose state is in the checkpoint; and
     with softening flaws, whose damage history is in the contact buffers."""
     from dfem.io.checkpoint import list_checkpoints, load_checkpoint
-    from dfem.run import build_test, run_test
+    from dfem.labtests.run import build_test, run_test
     from dfem.scene import load_scene
 
     sets = ["tessellation.edge_length=0.012", "mesh.zone_size=0.006", "solver.threads=1",
@@ -112,7 +112,7 @@ def test_ucs_resume_api_and_checkpoint_is_plain_data(tmp_path, approach, soft):
     assert head["format"] == "dfem-checkpoint" and head["step"] > 0
     header, arrays = load_checkpoint(cks[0])
     if soft:  # bonds softening at the checkpoint: the resume must carry D on
-        from dfem.kernels.contacts import CS_D
+        from dfem.mechanics.kernels.contacts import CS_D
 
         d = arrays["contacts_cs"][: int(arrays["contacts_ctr"][0]), CS_D]
         assert ((d > 0) & (d < 1)).any()

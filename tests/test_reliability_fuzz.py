@@ -30,7 +30,7 @@ length = st.one_of(st.floats(4e-3, 0.2), finite, st.integers(-5, 5))
 
 
 def _mesh(data):
-    from dfem.build import mesh_scene
+    from dfem.meshing.scene_mesh import mesh_scene
     from dfem.scene import scene_from_dict
 
     try:
@@ -137,7 +137,7 @@ def test_random_bytes_scene(raw):
 # ---------------------------------------------------------------- determinism
 def test_same_scene_same_seed_same_result(tmp_path):
     """Two runs of one scene and seed on one thread: identical history bytes and results."""
-    from dfem.run import build_test, run_test
+    from dfem.labtests.run import build_test, run_test
     from dfem.scene import load_scene
 
     sets = ["tessellation.edge_length=0.012", "mesh.zone_size=0.006", "solver.threads=1",
@@ -161,16 +161,16 @@ def test_two_threads_measured(tmp_path, monkeypatch):
     docs/reliability.md (bitwise equal is not promised; agreement to 1e-12 m is)."""
     import numba
 
-    import dfem.solver as solver_mod
+    import dfem.mechanics.solver as solver_mod
 
     monkeypatch.setattr(solver_mod, "PARALLEL_MIN_ZONES", 0)
 
     from contact_fixtures import ROCK, stacked
 
-    from dfem.contact import ContactLaw, Contacts
-    from dfem.contact.driver import run_with_contacts
-    from dfem.model import ModelBuilder
-    from dfem.solver import Solver
+    from dfem.mechanics.contact import ContactLaw, Contacts
+    from dfem.mechanics.contact.driver import run_with_contacts
+    from dfem.mechanics.model import ModelBuilder
+    from dfem.mechanics.solver import Solver
 
     out = []
     for n in (1, 2):

@@ -14,12 +14,12 @@ import numpy as np
 import pytest
 from contact_fixtures import ROCK, run, single, stacked
 
-import dfem.solver as solver_mod
-from dfem.contact import ContactLaw, Contacts
-from dfem.materials import ElasticMaterial
-from dfem.mesh import eq7_normal_stiffness, quality
-from dfem.model import ModelBuilder
-from dfem.solver import Solver
+import dfem.mechanics.solver as solver_mod
+from dfem.mechanics.contact import ContactLaw, Contacts
+from dfem.mechanics.materials import ElasticMaterial
+from dfem.mechanics.model import ModelBuilder
+from dfem.mechanics.solver import Solver
+from dfem.meshing.zoning import eq7_normal_stiffness, quality
 
 ROOT = Path(__file__).resolve().parents[1]
 ENERGY_TOL = 0.01  # acceptance: energy balance error below 1 %
@@ -79,8 +79,8 @@ def test_stiffness_ten_times_eq7(threads):
 
 def test_voronoi_without_relaxation(threads):
     """Slivers and short edges: 0 Lloyd iterations, bonded flaws, compressed."""
-    from dfem.build import mesh_scene
     from dfem.labtests.base import contact_laws, elastic
+    from dfem.meshing.scene_mesh import mesh_scene
     from dfem.scene import load_scene
 
     sc = load_scene("examples/ucs.toml", ["tessellation.iterations=0",
@@ -143,7 +143,7 @@ def test_spinning_block_in_contact(threads):
 
 
 def test_every_bond_released_at_once(threads):
-    from dfem.kernels import contacts as kc
+    from dfem.mechanics.kernels import contacts as kc
 
     law = ContactLaw(normal_stiffness=4e10, shear_stiffness=2e10, cohesion=2e6,
                      tensile_strength=1e6, friction_angle=35.0, residual_friction_angle=30.0)

@@ -115,9 +115,9 @@ def test_resume_with_other_scene_names_the_key(tmp_path):
 
 
 def test_api_errors_are_value_errors():
-    from dfem.builder import ModelBuilder
+    from dfem.mechanics.builder import ModelBuilder
+    from dfem.mechanics.solver import Solver
     from dfem.scene import load_scene, scene_from_dict
-    from dfem.solver import Solver
 
     with pytest.raises(ValueError, match="scene"):
         scene_from_dict([1, 2])
@@ -129,7 +129,7 @@ def test_api_errors_are_value_errors():
 
         b.add_rigid(rect(0, 0, 1, 1), density=1.0)
         Solver(b.finalize(), damping="heavy", dt=1e-3)
-    from dfem.run import run_test
+    from dfem.labtests.run import run_test
 
     with pytest.raises(ValueError, match="--checkpoint-every"):
         run_test(None, None, checkpoint_every=-1)
@@ -226,7 +226,7 @@ def test_instability_through_dfem_run_exit_1(tmp_path):
     a message naming step, block and what to change, the history so far readable."""
     out = tmp_path / "o"
     code = (
-        "import sys, dfem.solver as s\n"
+        "import sys, dfem.mechanics.solver as s\n"
         "orig = s.Solver._update_time_step\n"
         "def bad(self):\n"
         "    orig(self); self.dt *= 3.0\n"
@@ -253,8 +253,8 @@ def test_instability_through_dfem_run_exit_1(tmp_path):
 
 def test_parameter_warnings(tmp_path):
     """Each known slow/inaccurate choice gives a warning; the plain example gives none."""
-    from dfem.guards import DfemWarning, scene_warnings
-    from dfem.run import build_test
+    from dfem.labtests.run import build_test
+    from dfem.mechanics.guards import DfemWarning, scene_warnings
     from dfem.scene import load_scene
 
     base = ["tessellation.edge_length=0.012", "mesh.zone_size=0.006", "solver.threads=1"]
@@ -262,7 +262,7 @@ def test_parameter_warnings(tmp_path):
         warnings.simplefilter("error", DfemWarning)
         lab = build_test(load_scene(DS, base))  # no warning may fire on the example
     assert lab.info["warnings"] == []
-    from dfem.build import mesh_scene
+    from dfem.meshing.scene_mesh import mesh_scene
 
     sc = load_scene(DS, [*base, "materials.flaw.normal_stiffness=1e14",
                          "test.shear_velocity=1.0"])
@@ -293,7 +293,7 @@ def test_parameter_warnings(tmp_path):
 
 
 def test_p_wave_speed_table1():
-    from dfem.guards import p_wave_speed
+    from dfem.mechanics.guards import p_wave_speed
 
     # Table 1 rock: M = E (1-nu)/((1+nu)(1-2nu)) = 5 GPa, rho 1200: c_p = sqrt(5e9/1200)
     assert p_wave_speed(4.5e9, 0.2, 1200.0) == pytest.approx(math.sqrt(5e9 / 1200), rel=1e-12)

@@ -156,7 +156,7 @@ def test_run_bad_input(tmp_path, extra, key):
 def test_picture_title_states_what_ran():
     """The pictures' title carries the normal stress, k and seed actually run: the example's
     title names 1 MPa and k = 0.5, which --set and envelopes change."""
-    from dfem.run import picture_title
+    from dfem.labtests.run import picture_title
     from dfem.scene import load_scene
 
     ds = Path(__file__).resolve().parents[1] / "examples" / "direct_shear.toml"

@@ -185,8 +185,8 @@ def test_trigon_only_in_tess_region():
 def test_band_model_keeps_the_full_trigon_blocks():
     from test_band_model import _key
 
-    from dfem.build import band_region, mesh_scene, tessellate_scene
     from dfem.geometry.voronoi import reaches_into
+    from dfem.meshing.scene_mesh import band_region, mesh_scene, tessellate_scene
     from dfem.scene import load_scene
 
     base = ['tessellation.kind="trigon"']
@@ -220,7 +220,7 @@ def test_bad_kind_and_band_without_blocks():
     with pytest.raises(DfemInputError) as e:
         tessellate(SHEAR, 0.007, kind="delaunay")
     assert "trigon" in str(e.value)
-    from dfem.build import tessellate_scene
+    from dfem.meshing.scene_mesh import tessellate_scene
     from dfem.scene import load_scene
 
     with pytest.raises(DfemInputError) as e:
@@ -231,7 +231,7 @@ def test_bad_kind_and_band_without_blocks():
 
 # --------------------------------------------------------------------------- mesh stage
 def test_mesh_stage_on_trigon_blocks():
-    from dfem.mesh import mesh_tessellation, quality
+    from dfem.meshing.zoning import mesh_tessellation, quality
 
     t = trigon(SHEAR, 0.007, joints=PAPER_JOINT)
     m = mesh_tessellation(t, 0.002)
@@ -279,10 +279,10 @@ def _column(kn_flaw, ks_flaw, seed, kn_joint=1.0e11, p=1.0e5):
     bottom on rollers, top under the traction p, lateral faces free, plane strain.
 
     Returns (measured compliance, C_col, dC_flaw) [1/Pa] (see the test) and the tessellation."""
-    from dfem.contact import ContactLaw, Contacts
-    from dfem.mesh import mesh_tessellation
-    from dfem.model import ModelBuilder
-    from dfem.solver import Solver
+    from dfem.mechanics.contact import ContactLaw, Contacts
+    from dfem.mechanics.model import ModelBuilder
+    from dfem.mechanics.solver import Solver
+    from dfem.meshing.zoning import mesh_tessellation
 
     W, H = 0.05, 0.1
     joints = joint_set(UCS, dip=0.0, spacing=0.025)  # y = 25, 50, 75 mm
@@ -388,9 +388,9 @@ INCLINE_LAWS = {
 def _incline(kind):
     """A 100 x 50 mm body cut into 10 mm blocks of ``kind`` (strong bonded flaws) resting
     on a fixed 0.5 m block; the contacts between them come from detection, law "base"."""
-    from dfem.contact import ContactLaw
-    from dfem.mesh import mesh_tessellation
-    from dfem.model import ModelBuilder
+    from dfem.mechanics.contact import ContactLaw
+    from dfem.mechanics.model import ModelBuilder
+    from dfem.meshing.zoning import mesh_tessellation
 
     body = np.array([[0.025, HB], [0.125, HB], [0.125, 2 * HB], [0.025, 2 * HB]])
     t = tessellate(body, 0.010, seed=3, kind=kind, iterations=5)
@@ -423,8 +423,8 @@ def test_bonded_body_slides_down_an_incline(kind):
     centre of mass accelerates at g (sin 40 - cos 40 tan 30) whatever the body's inner
     blocks do, as long as it holds together and every base contact slides (the closed form
     of the one-block case in tests/test_contact_sliding.py)."""
-    from dfem.contact import Contacts
-    from dfem.solver import Solver
+    from dfem.mechanics.contact import Contacts
+    from dfem.mechanics.solver import Solver
 
     theta = 40.0
     t, upper, laws, model = _incline(kind)
@@ -452,7 +452,7 @@ def test_bonded_body_slides_down_an_incline(kind):
 
 
 def test_short_direct_shear_on_trigon_runs(tmp_path):
-    from dfem.run import run_scene
+    from dfem.labtests.run import run_scene
     from dfem.scene import load_scene
 
     sc = load_scene(SCENE, ['tessellation.kind="trigon"', "test.max_shear_displacement=2e-4",

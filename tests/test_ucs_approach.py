@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from dfem.labtests.base import APPROACH_RAMP_STEPS, run_lab
-from dfem.run import build_test
+from dfem.labtests.run import build_test
 from dfem.scene import load_scene
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -91,7 +91,7 @@ def test_a_run_without_approach_reports_none(runs):
 def test_an_approach_below_the_platen_velocity_is_no_approach():
     import warnings
 
-    from dfem.guards import DfemWarning
+    from dfem.mechanics.guards import DfemWarning
 
     scene = load_scene(ROOT / "examples" / "ucs.toml", SETS + [f"test.approach_velocity={V / 2}"])
     with warnings.catch_warnings(record=True) as w:
@@ -103,7 +103,7 @@ def test_an_approach_below_the_platen_velocity_is_no_approach():
 
 
 def test_the_run_summary_names_the_approach(runs):
-    from dfem.run import summary_text
+    from dfem.labtests.run import summary_text
 
     (res0, _, _), (res1, _, _) = runs
     assert summary_text(res0).splitlines()[-1] == f"  loading velocity {V:g} m/s"
@@ -112,8 +112,8 @@ def test_the_run_summary_names_the_approach(runs):
 
 
 def test_an_approach_velocity_on_another_test_is_ignored_with_a_warning():
-    from dfem.build import mesh_scene
-    from dfem.guards import scene_warnings
+    from dfem.mechanics.guards import scene_warnings
+    from dfem.meshing.scene_mesh import mesh_scene
 
     scene = load_scene(ROOT / "examples" / "brazilian.toml",
                        ["tessellation.edge_length=0.009", "mesh.zone_size=0.0045",

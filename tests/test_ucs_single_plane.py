@@ -27,7 +27,7 @@ from pathlib import Path
 
 import pytest
 
-from dfem.run import run_scene
+from dfem.labtests.run import run_scene
 from dfem.scene import load_scene
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -192,7 +192,7 @@ def restore_checkpoint(lab, header: dict, arrays: dict, frames=None) -> dict:
                                         strict=True)]
     ct.refresh_count = header["contacts"]["refresh_count"]
     ct.detect_seconds = header["contacts"]["detect_seconds"]
-    from dfem.contact.driver import attach
+    from dfem.mechanics.contact.driver import attach
 
     attach(sv, ct)  # kernel arguments of the restored buffers
     lab.stage.clear()

@@ -1,13 +1,14 @@
 """Output fields of a model state, as plain numpy arrays (no meshio, no pyvista).
 
 Zones: the stress of every constant-strain triangle from the same corotational formula as
-the solver kernel (:func:`dfem.fem.zone_stress`, the vectorised twin of
-:func:`dfem.kernels.zones.zone_force_one`), in the global frame, **tension positive**, [Pa];
+the solver kernel (:func:`dfem.meshing.fem.zone_stress`, the vectorised twin of
+:func:`dfem.mechanics.kernels.zones.zone_force_one`), in the global frame, **tension positive**,
+[Pa];
 principal stresses and directions, von Mises stress.
 
 Contacts: :class:`ContactArrays`, a small duck-typed table (one row per contact point, one
 or two line cells per row) that :mod:`dfem.io.vtu` writes and :mod:`dfem.io.render` draws;
-:func:`contact_arrays` fills it from a :class:`dfem.contact.Contacts`. The contact normal
+:func:`contact_arrays` fills it from a :class:`dfem.mechanics.contact.Contacts`. The contact normal
 stress is **compression positive**, as in the seed paper's Eqs. (1)-(6).
 """
 
@@ -79,7 +80,7 @@ def zone_stress_fields(model, node_x, *, plane: str = "strain") -> dict:
 
     Parameters
     ----------
-    model : dfem.model.Model
+    model : dfem.mechanics.model.Model
     node_x : (n, 2) [m] node positions (``state.node_x``).
     plane : {"strain", "stress"}
         The plane assumption of the blocks (``materials.rock.plane``); sets the out-of-plane
@@ -91,7 +92,7 @@ def zone_stress_fields(model, node_x, *, plane: str = "strain") -> dict:
     order (xx, yy, zz, xy, yz, xz), global frame, tension positive, and the entries of
     :func:`stress_invariants`.
     """
-    from dfem.fem import zone_stress
+    from dfem.meshing.fem import zone_stress
 
     if plane not in PLANES:
         raise ValueError(f"plane must be one of {PLANES}, not {plane!r}")
@@ -243,7 +244,7 @@ def _lost_cracks(contacts, node, fail):
 
 
 def contact_arrays(contacts, node_x, *, lost_cracks: bool = True) -> ContactArrays:
-    """:class:`ContactArrays` of a :class:`dfem.contact.Contacts` at positions ``node_x``.
+    """:class:`ContactArrays` of a :class:`dfem.mechanics.contact.Contacts` at positions ``node_x``.
 
     Each contact is drawn on its own block's boundary as the half-edges whose length it
     carries (``cside`` bit 0: the edge ending at the node, bit 1: the edge starting at it;

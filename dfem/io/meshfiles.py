@@ -20,10 +20,10 @@ from pathlib import Path
 
 import numpy as np
 
-from dfem.blockmesh import BlockMesh, boundary_loop
 from dfem.errors import DfemInputError
 from dfem.geometry.tessellation import BOUNDARY, JOINT
 from dfem.io.results import atomic_target
+from dfem.meshing.blockmesh import BlockMesh, boundary_loop
 
 
 def to_meshio(mesh: BlockMesh):
@@ -78,7 +78,7 @@ def write_msh(mesh: BlockMesh, path: str | Path) -> None:
     nodes and dZ_min are not stored: :func:`read_blockmesh` recovers them from the
     coincident node copies, exactly.
     """
-    from dfem.mesh import gmsh_session
+    from dfem.meshing.zoning import gmsh_session
 
     gmsh = gmsh_session()
     try:
@@ -163,7 +163,7 @@ def _blocks_from_triangles(x, tri, zb):
 def _from_msh_groups(m) -> BlockMesh:
     from scipy.spatial import cKDTree
 
-    from dfem.mesh import segment_dzmin
+    from dfem.meshing.zoning import segment_dzmin
 
     names = {(int(v[0]), int(v[1])): k for k, v in m.field_data.items()}
     phys = m.cell_data["gmsh:physical"]
@@ -332,7 +332,7 @@ def read_gmsh_blocks(path: str | Path) -> BlockMesh:
     """
     import meshio
 
-    from dfem.mesh import split_blocks
+    from dfem.meshing.zoning import split_blocks
 
     try:
         m = meshio.read(str(path))

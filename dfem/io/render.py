@@ -237,7 +237,7 @@ def write_run_pictures(folder, model, state, contacts=None, history=None, kind: 
     ----------
     folder : run output folder.
     model, state : dfem Model and final State.
-    contacts : dfem.contact.Contacts, ContactArrays or None.
+    contacts : dfem.mechanics.contact.Contacts, ContactArrays or None.
     history : dict of 1D arrays or structured array with the history.csv columns, or None.
     kind : the scene's ``test.kind`` ("ucs", "biaxial", "direct_shear", "brazilian",
         "none").

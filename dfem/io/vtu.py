@@ -332,7 +332,7 @@ class FrameWriter:
         self.write_seconds += _time.perf_counter() - t0
 
 
-#: the name ``dfem.run`` looks for
+#: the name ``dfem.labtests.run`` looks for
 RunFrames = FrameWriter
 
 __all__ = ["CONTACT_FIELDS", "FrameWriter", "PvdEntry", "PvdSeries", "RunFrames",

@@ -18,8 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from dfem.build import MeshedScene, mesh_scene
 from dfem.errors import require
+from dfem.meshing.scene_mesh import MeshedScene, mesh_scene
 from dfem.scene import ContactMaterial, Scene
 
 #: solver.contact_integration = "coarse": consistent on the boundary segments longer than
@@ -40,14 +40,14 @@ def set_threads(n: int) -> int:
 
 
 def elastic(scene: Scene):
-    from dfem.materials import ElasticMaterial
+    from dfem.mechanics.materials import ElasticMaterial
 
     r = scene.rock
     return ElasticMaterial(r.young_modulus, r.poisson_ratio, r.density, r.plane, name="rock")
 
 
 def contact_laws(scene: Scene) -> dict:
-    from dfem.contact import ContactLaw
+    from dfem.mechanics.contact import ContactLaw
 
     return {
         name: ContactLaw.from_scene(m, name)
@@ -119,7 +119,7 @@ def body_contacts(scene: Scene, bodies, friction_angle: float, name: str) -> dic
     """``build_common`` arguments giving the rigid ``bodies`` (names of ``add_rigid``'s ids)
     their own contact law ``name``: the flaw material's stiffness, no cohesion or tension,
     ``friction_angle`` [deg]."""
-    from dfem.contact import ContactLaw
+    from dfem.mechanics.contact import ContactLaw
 
     f = scene.flaw
     law = ContactLaw(
@@ -145,13 +145,13 @@ def add_specimen(b, scene: Scene, meshed):
     ``tessellation.outer = "rigid"`` the blocks outside the band as rigid bodies (added
     first, so their slaved nodes come first).
 
-    Returns the ``meshes`` entry for :meth:`dfem.contact.Contacts.build`: ``(mesh, first
+    Returns the ``meshes`` entry for :meth:`dfem.mechanics.contact.Contacts.build`: ``(mesh, first
     node)``; with rigid blocks ``(mesh, node map, rigid segments)``, the model node of each
     mesh node and the map of the rigid blocks' boundary segments to the rigid edges they
     lie on (see ``interface_sides``). A rigid
     block's polygon is its corners only: the mesh nodes along its straight edges would each
     make a contact against the neighbour and count its interface twice."""
-    from dfem.build import outer_blocks
+    from dfem.meshing.scene_mesh import outer_blocks
 
     mesh = meshed.mesh
     if scene.tessellation.outer != "rigid":
@@ -202,9 +202,9 @@ def build_common(
 ):
     """Mesh the specimen, add it as deformable blocks, let ``add_rigid(builder, meshed)``
     add platens (returns a dict of body ids), then build model, solver and contacts."""
-    from dfem.builder import ModelBuilder
-    from dfem.contact import Contacts
-    from dfem.solver import Solver
+    from dfem.mechanics.builder import ModelBuilder
+    from dfem.mechanics.contact import Contacts
+    from dfem.mechanics.solver import Solver
 
     t0 = time.perf_counter()
     set_threads(scene.solver.threads)
@@ -234,7 +234,7 @@ def build_common(
         mass_scaling=s.mass_scaling,
         mass_scaling_quantile=s.mass_scaling_quantile,
     )
-    from dfem.contact.driver import attach
+    from dfem.mechanics.contact.driver import attach
 
     attach(solver, contacts)  # contact stiffness enters the critical time step
     state = model.state()
@@ -256,7 +256,7 @@ def _warm_up(lab) -> None:
     deep copy would hand numba writeable arrays where the run passes read-only ones: other
     types, another compilation), then every array and scalar of the three is put back: the
     run itself starts from exactly where it was (its history is bit-identical)."""
-    from dfem.contact.driver import run_with_contacts
+    from dfem.mechanics.contact.driver import run_with_contacts
 
     t0 = time.perf_counter()
     objs = (lab.solver, lab.state, lab.contacts)
@@ -290,7 +290,7 @@ def run_lab(
 
     Returns the result dictionary (also what ``result.json`` holds).
     """
-    from dfem.contact.driver import run_with_contacts
+    from dfem.mechanics.contact.driver import run_with_contacts
 
     if outdir is not None:
         from dfem.io.history import HistoryWriter
@@ -388,12 +388,12 @@ def _record_warnings(lab, msgs) -> None:
     """A ``prepare`` returns, and a ``result`` may hold under ``"warnings"``, the texts of
     what went wrong but let the run go on (a consolidation that reached its step cap, a
     Brazilian disc that jammed after it split): each goes into ``result.json``'s
-    ``warnings`` and is issued as a :class:`dfem.guards.DfemWarning`."""
+    ``warnings`` and is issued as a :class:`dfem.mechanics.guards.DfemWarning`."""
     if not msgs:
         return
     import warnings
 
-    from dfem.guards import DfemWarning
+    from dfem.mechanics.guards import DfemWarning
 
     for m in msgs:
         lab.info.setdefault("warnings", []).append(m)

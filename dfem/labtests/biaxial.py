@@ -9,7 +9,8 @@ specimen may harden without a peak: ``test.max_axial_strain`` (default 0.10, the
 cap) then ends the run at that strain, and ``peak_reached`` is false.
 
 Confinement ``test.confining_stress`` = sigma_3 [Pa] is a follower pressure on the
-specimen's left and right boundary segments (:meth:`dfem.builder.ModelBuilder.apply_pressure`:
+specimen's left and right boundary segments
+(:meth:`dfem.mechanics.builder.ModelBuilder.apply_pressure`:
 it acts along each segment's current normal, as a flexible membrane in a triaxial cell),
 so the sides stay free to bulge and to localise. Two stages:
 
@@ -129,7 +130,7 @@ def build(scene: Scene) -> LabTest:
     x0 = model.node_x0
     y_top0 = float(state.body_q[top, 1])
     zarea = np.asarray(model.zone_area)
-    from dfem.fem import zone_stress
+    from dfem.meshing.fem import zone_stress
 
     def width_change(st) -> float:
         ux = st.node_x[:, 0] - x0[:, 0]
@@ -164,7 +165,7 @@ def build(scene: Scene) -> LabTest:
     def prepare(st):
         """The isotropic stage: sigma_3 on the sides and the ends, ramped, then settled;
         then the platen is switched from its servo to the approach velocity."""
-        from dfem.contact.driver import run_with_contacts
+        from dfem.mechanics.contact.driver import run_with_contacts
 
         m0 = solver.model
         target = -s3 * W  # signed as servo_body makes it: push x stress x area

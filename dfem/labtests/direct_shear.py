@@ -247,7 +247,7 @@ def build(scene: Scene) -> LabTest:
 
     def prepare(st):
         """Consolidate under the normal stress, then start shearing."""
-        from dfem.contact.driver import run_with_contacts
+        from dfem.mechanics.contact.driver import run_with_contacts
 
         target = t.normal_stress
         chunk = 200

@@ -48,7 +48,7 @@ def build(scene: Scene) -> LabTest:
     v = scene.test.platen_velocity
     # the elastic stage before the first flaw fails may run faster (docs/labtests.md,
     # "Approach stage"); the peak comes after it, at v. An approach at or below v is no
-    # approach: v throughout (dfem.guards warns when it is below)
+    # approach: v throughout (dfem.mechanics.guards warns when it is below)
     va = max(scene.test.approach_velocity or v, v)
     pt = 0.1 * H
 

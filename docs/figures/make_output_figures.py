@@ -19,13 +19,13 @@ ROOT = HERE.parents[1]
 
 
 def main() -> None:
-    from dfem.build import mesh_scene
-    from dfem.contact.driver import run_with_contacts
+    from dfem.meshing.scene_mesh import mesh_scene
+    from dfem.mechanics.contact.driver import run_with_contacts
     from dfem.io.render import write_run_pictures
     from dfem.labtests.base import contact_laws, elastic
-    from dfem.model import ModelBuilder
+    from dfem.mechanics.model import ModelBuilder
     from dfem.scene import load_scene
-    from dfem.solver import Solver
+    from dfem.mechanics.solver import Solver
 
     scene = load_scene(ROOT / "examples/direct_shear.toml")
     meshed = mesh_scene(scene)
@@ -35,7 +35,7 @@ def main() -> None:
     b.fix(lambda x, y: y < 1e-9, "xy")
     b.set_velocity(lambda x, y: y > h - 1e-9, x=0.6, y=0.15)
     model = b.finalize()
-    from dfem.contact import Contacts
+    from dfem.mechanics.contact import Contacts
 
     contacts = Contacts.build(model, [(meshed.mesh, r.start)], contact_laws(scene),
                               joints=meshed.tessellation.joints)
