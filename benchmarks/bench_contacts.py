@@ -30,11 +30,11 @@ OUT = ROOT / "benchmarks" / "results" / "contacts.json"
 QUICK = os.environ.get("DFEM_BENCH_QUICK") == "1"
 REPEAT = 3 if QUICK else 5
 
+from dfem.mechanics.builder import ModelBuilder  # noqa: E402
 from dfem.mechanics.contact import ContactLaw, Contacts  # noqa: E402
 from dfem.mechanics.contact.driver import run_with_contacts  # noqa: E402
 from dfem.mechanics.kernels.contacts import repeat_contact_step  # noqa: E402
 from dfem.mechanics.materials import ElasticMaterial  # noqa: E402
-from dfem.mechanics.model import ModelBuilder  # noqa: E402
 from dfem.mechanics.solver import Solver  # noqa: E402
 
 ROCK = ElasticMaterial(young_modulus=4.5e9, poisson_ratio=0.2, density=1200.0)

@@ -45,7 +45,7 @@ TIME_CAP_S = 10.0 if QUICK else 30.0  #: stop a dfem run after this much solver 
 
 from mechanics_fixtures import TOP, gmsh_quarter_hole, gmsh_rect, rect_blockmesh, rock  # noqa: E402
 
-from dfem.mechanics.model import ModelBuilder  # noqa: E402
+from dfem.mechanics.builder import ModelBuilder  # noqa: E402
 from dfem.mechanics.solver import Solver  # noqa: E402
 from dfem.meshing.blockmesh import BlockMesh  # noqa: E402
 from dfem.meshing.fem import static_solve  # noqa: E402

@@ -23,8 +23,8 @@ import numpy as np
 from numba import njit
 
 from dfem.mechanics import solver as solver_mod
+from dfem.mechanics.builder import ModelBuilder
 from dfem.mechanics.materials import ElasticMaterial
-from dfem.mechanics.model import ModelBuilder
 from dfem.mechanics.solver import Solver
 from dfem.meshing.blockmesh import BlockMesh
 
@@ -157,7 +157,7 @@ t0 = time.perf_counter()
 import numpy as np
 from dfem.meshing.blockmesh import BlockMesh
 from dfem.mechanics.materials import ElasticMaterial
-from dfem.mechanics.model import ModelBuilder
+from dfem.mechanics.builder import ModelBuilder
 from dfem.mechanics.solver import Solver
 x = np.array([[0., 0.], [1., 0.], [1., 1.], [0., 1.]]); t = np.array([[0, 1, 2], [0, 2, 3]])
 b = ModelBuilder(); b.add_blocks(BlockMesh.from_blocks([(x, t)]), ElasticMaterial(1e9, .2, 2e3))

@@ -24,8 +24,8 @@ sys.path.insert(0, str(ROOT / "tests"))
 from contact_fixtures import ROCK, run, single  # noqa: E402
 
 from dfem.geometry import tessellate  # noqa: E402
+from dfem.mechanics.builder import ModelBuilder  # noqa: E402
 from dfem.mechanics.contact import ContactLaw, Contacts  # noqa: E402
-from dfem.mechanics.model import ModelBuilder  # noqa: E402
 from dfem.mechanics.solver import Solver  # noqa: E402
 from dfem.meshing.zoning import mesh_tessellation  # noqa: E402
 

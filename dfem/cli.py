@@ -159,7 +159,7 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _mesh(scene_path: str, out: str, sets: list[str]) -> int:
-    from dfem.io.results import write_mesh_outputs
+    from dfem.io.meshfiles import write_mesh_outputs
     from dfem.meshing.scene_mesh import mesh_scene
     from dfem.scene import load_scene
 

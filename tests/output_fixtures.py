@@ -19,9 +19,9 @@ W, H = 0.04, 0.02  # specimen [m]
 def build(steps: int = 600, *, seed: int = 2):
     """(model, state, contacts, solver, mesh) after ``steps`` steps of pulling."""
     from dfem import geometry
+    from dfem.mechanics.builder import ModelBuilder
     from dfem.mechanics.contact import ContactLaw, Contacts
     from dfem.mechanics.contact.driver import run_with_contacts
-    from dfem.mechanics.model import ModelBuilder
     from dfem.mechanics.solver import Solver
     from dfem.meshing.zoning import mesh_tessellation
 

@@ -12,9 +12,9 @@ import pytest
 from contact_fixtures import ROCK, stacked, structured
 
 from dfem.errors import DfemInputError
+from dfem.mechanics.builder import ModelBuilder
 from dfem.mechanics.contact import ContactLaw, Contacts
 from dfem.mechanics.kernels.contacts import P_CONS, contact_step
-from dfem.mechanics.model import ModelBuilder
 from dfem.meshing.zoning import split_blocks
 
 KN, KS = 2.0e12, 1.0e12  # Pa/m

@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 from contact_fixtures import ROCK, stacked
 
+from dfem.mechanics.builder import ModelBuilder
 from dfem.mechanics.contact import ContactLaw, Contacts
 from dfem.mechanics.kernels.contacts import contact_step
 from dfem.mechanics.kernels.zones import zone_forces_scatter
 from dfem.mechanics.loading import segment_forces
-from dfem.mechanics.model import ModelBuilder
 
 KN, KS = 2.0e12, 1.0e12  # Pa/m
 STRONG = dict(normal_stiffness=KN, shear_stiffness=KS, cohesion=1e9, tensile_strength=1e9,

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 from contact_fixtures import ROCK, block_force, run, stacked
 
+from dfem.mechanics.builder import ModelBuilder
 from dfem.mechanics.contact import FAIL_TENSION, MODE_OPEN, ContactLaw, Contacts
-from dfem.mechanics.model import ModelBuilder
 from dfem.mechanics.solver import Solver
 
 W = 0.1  # interface length [m]

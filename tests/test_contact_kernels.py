@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 from contact_fixtures import ROCK, run, single, stacked
 
+from dfem.mechanics.builder import ModelBuilder
 from dfem.mechanics.contact import ContactLaw, Contacts
 from dfem.mechanics.kernels import contacts as kc
-from dfem.mechanics.model import ModelBuilder
 from dfem.mechanics.solver import Solver
 
 LAW = ContactLaw(name="flaw", normal_stiffness=1e10, shear_stiffness=5e9, cohesion=1e5,

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from contact_fixtures import ROCK, block_force, run, single
 
+from dfem.mechanics.builder import ModelBuilder
 from dfem.mechanics.contact import MODE_SLIP, ContactLaw, Contacts
-from dfem.mechanics.model import ModelBuilder
 from dfem.mechanics.solver import Solver
 
 G = 9.81

@@ -19,11 +19,11 @@ from hypothesis import strategies as st
 
 from dfem.errors import DfemInputError
 from dfem.io.fields import contact_arrays
+from dfem.mechanics.builder import ModelBuilder
 from dfem.mechanics.contact import FAIL_SHEAR, FAIL_TENSION, MODE_OPEN, ContactLaw, Contacts
 from dfem.mechanics.contact.laws import coulomb_update
 from dfem.mechanics.contact.softening import softening_update
 from dfem.mechanics.kernels import contacts as kc
-from dfem.mechanics.model import ModelBuilder
 from dfem.mechanics.solver import Solver
 from dfem.scene import scene_from_dict
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from mechanics_fixtures import gmsh_rect, rect_blockmesh, report, rock, structured_rect
 
-from dfem.mechanics.model import ModelBuilder
+from dfem.mechanics.builder import ModelBuilder
 from dfem.mechanics.solver import InstabilityError, Solver
 from dfem.meshing.blockmesh import BlockMesh
 from dfem.meshing.fem import element_stiffness, zone_stress

@@ -8,9 +8,9 @@ import pytest
 from mechanics_fixtures import TOP, gmsh_rect, rect_blockmesh, rock, structured_rect
 
 from dfem.errors import DfemInputError
+from dfem.mechanics.builder import ModelBuilder
 from dfem.mechanics.loading import polygon_properties
 from dfem.mechanics.materials import ElasticMaterial
-from dfem.mechanics.model import ModelBuilder
 from dfem.mechanics.solver import Solver
 from dfem.meshing.blockmesh import BlockMesh
 from dfem.meshing.fem import p1_operators, zone_stress

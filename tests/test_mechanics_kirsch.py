@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from mechanics_fixtures import gmsh_quarter_hole, report, rock
 
-from dfem.mechanics.model import ModelBuilder
+from dfem.mechanics.builder import ModelBuilder
 from dfem.mechanics.solver import Solver
 from dfem.meshing.blockmesh import BlockMesh
 from dfem.meshing.fem import static_solve, zone_stress

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from mechanics_fixtures import TOP, gmsh_rect, rect_blockmesh, report, rock
 
-from dfem.mechanics.model import ModelBuilder
+from dfem.mechanics.builder import ModelBuilder
 from dfem.mechanics.solver import Solver
 from dfem.meshing.fem import static_solve, zone_stress
 

@@ -9,8 +9,8 @@ from scipy.linalg import polar
 
 from dfem.io.fields import STATE_NAMES, contact_arrays, zone_stress_fields
 from dfem.io.vtu import FrameWriter, PvdSeries, zones_mesh
+from dfem.mechanics.builder import ModelBuilder
 from dfem.mechanics.kernels.zones import zone_force_one
-from dfem.mechanics.model import ModelBuilder
 from dfem.meshing.blockmesh import BlockMesh
 
 meshio = pytest.importorskip("meshio")

@@ -167,9 +167,9 @@ def test_two_threads_measured(tmp_path, monkeypatch):
 
     from contact_fixtures import ROCK, stacked
 
+    from dfem.mechanics.builder import ModelBuilder
     from dfem.mechanics.contact import ContactLaw, Contacts
     from dfem.mechanics.contact.driver import run_with_contacts
-    from dfem.mechanics.model import ModelBuilder
     from dfem.mechanics.solver import Solver
 
     out = []

@@ -15,9 +15,9 @@ import pytest
 from contact_fixtures import ROCK, run, single, stacked
 
 import dfem.mechanics.solver as solver_mod
+from dfem.mechanics.builder import ModelBuilder
 from dfem.mechanics.contact import ContactLaw, Contacts
 from dfem.mechanics.materials import ElasticMaterial
-from dfem.mechanics.model import ModelBuilder
 from dfem.mechanics.solver import Solver
 from dfem.meshing.zoning import eq7_normal_stiffness, quality
 

@@ -279,8 +279,8 @@ def _column(kn_flaw, ks_flaw, seed, kn_joint=1.0e11, p=1.0e5):
     bottom on rollers, top under the traction p, lateral faces free, plane strain.
 
     Returns (measured compliance, C_col, dC_flaw) [1/Pa] (see the test) and the tessellation."""
+    from dfem.mechanics.builder import ModelBuilder
     from dfem.mechanics.contact import ContactLaw, Contacts
-    from dfem.mechanics.model import ModelBuilder
     from dfem.mechanics.solver import Solver
     from dfem.meshing.zoning import mesh_tessellation
 
@@ -388,8 +388,8 @@ INCLINE_LAWS = {
 def _incline(kind):
     """A 100 x 50 mm body cut into 10 mm blocks of ``kind`` (strong bonded flaws) resting
     on a fixed 0.5 m block; the contacts between them come from detection, law "base"."""
+    from dfem.mechanics.builder import ModelBuilder
     from dfem.mechanics.contact import ContactLaw
-    from dfem.mechanics.model import ModelBuilder
     from dfem.meshing.zoning import mesh_tessellation
 
     body = np.array([[0.025, HB], [0.125, HB], [0.125, 2 * HB], [0.025, 2 * HB]])

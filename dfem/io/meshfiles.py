@@ -22,7 +22,7 @@ import numpy as np
 
 from dfem.errors import DfemInputError
 from dfem.geometry.tessellation import BOUNDARY, JOINT
-from dfem.io.results import atomic_target
+from dfem.io.results import atomic_target, write_json
 from dfem.meshing.blockmesh import BlockMesh, boundary_loop
 
 
@@ -118,6 +118,22 @@ def write_msh(mesh: BlockMesh, path: str | Path) -> None:
         _atomic_write(Path(path), gmsh.write)
     finally:
         gmsh.finalize()
+
+
+def write_mesh_outputs(meshed, outdir: str | Path, *, picture: bool = True) -> dict:
+    """``mesh.msh``, ``mesh.vtu``, ``summary.json`` and ``tessellation.png`` into ``outdir``."""
+    from dfem.io.plot import plot_tessellation
+
+    out = Path(outdir)
+    out.mkdir(parents=True, exist_ok=True)
+    write_msh(meshed.mesh, out / "mesh.msh")
+    write_vtu(meshed.mesh, out / "mesh.vtu")
+    summary = meshed.summary()
+    write_json(out / "summary.json", summary)
+    if picture:
+        with atomic_target(out / "tessellation.png") as tmp:
+            plot_tessellation(meshed.tessellation, meshed.mesh, tmp, title=meshed.scene.title)
+    return summary
 
 
 def write_vtu(mesh: BlockMesh, path: str | Path) -> None:

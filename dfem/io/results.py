@@ -1,4 +1,4 @@
-"""Result files: JSON written atomically, and the `dfem mesh` output set."""
+"""Result files: JSON and bytes written atomically (a reader never sees half a file)."""
 
 from __future__ import annotations
 
@@ -39,20 +39,3 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> None:
 
 def write_json(path: str | Path, obj) -> None:
     atomic_write_bytes(path, (json.dumps(obj, indent=2, sort_keys=False) + "\n").encode())
-
-
-def write_mesh_outputs(meshed, outdir: str | Path, *, picture: bool = True) -> dict:
-    """``mesh.msh``, ``mesh.vtu``, ``summary.json`` and ``tessellation.png`` into ``outdir``."""
-    from dfem.io.meshfiles import write_msh, write_vtu
-    from dfem.io.plot import plot_tessellation
-
-    out = Path(outdir)
-    out.mkdir(parents=True, exist_ok=True)
-    write_msh(meshed.mesh, out / "mesh.msh")
-    write_vtu(meshed.mesh, out / "mesh.vtu")
-    summary = meshed.summary()
-    write_json(out / "summary.json", summary)
-    if picture:
-        with atomic_target(out / "tessellation.png") as tmp:
-            plot_tessellation(meshed.tessellation, meshed.mesh, tmp, title=meshed.scene.title)
-    return summary

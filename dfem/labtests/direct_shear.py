@@ -53,9 +53,10 @@ from dfem.labtests.base import (
     rect,
 )
 from dfem.labtests.peak import confirmed, read_peak, stop_fraction
+from dfem.meshing.scene_mesh import BOX_GAP_FRACTION
 from dfem.scene import Scene
+from dfem.scene.rates import shear_velocity
 
-BOX_GAP_FRACTION = 0.10  #: gap between the box halves / specimen height
 WALL_FRACTION = 0.2  #: wall thickness / specimen height
 PLATEN_CLEARANCE_FRACTION = 0.02  #: platen clearance to each wall / specimen width
 #: consolidation ends when the top moved by at most this fraction of its settlement over
@@ -65,34 +66,6 @@ CONSOLIDATION_MAX_STEPS = 200_000
 #: test.max_shear_displacement unset: 10 % of the specimen width, far past where a brittle
 #: specimen peaks, so that a run stops at its confirmed peak, not at an arbitrary length
 MAX_SHEAR_FRACTION = 0.10
-
-
-def shear_velocity(t) -> float:
-    """The box velocity [m/s] of a direct shear scene's ``test`` section.
-
-    ``shear_velocity``, or with ``shear_velocity_reference_stress`` sigma_r set,
-    ``shear_velocity * (normal_stress / sigma_r) ** p``, p = ``shear_velocity_exponent``
-    (0.5 by default). The inertial number of a sheared granular assembly,
-    I = (v / h) d sqrt(rho / sigma_n), measures how far from quasi-static it is; p = 0.5
-    keeps I the same at every normal stress. A brittle specimen's loading-rate error grows
-    faster than that as the normal stress falls (docs/performance.md, "The velocity scaled
-    with the normal stress"), which a larger p answers (docs/labtests.md, "Quasi-static
-    loading").
-    """
-    ref = t.shear_velocity_reference_stress
-    if ref is None:
-        return float(t.shear_velocity)
-    if t.normal_stress <= 0.0:
-        raise DfemInputError(
-            "test.normal_stress", t.normal_stress,
-            "must be > 0 when test.shear_velocity_reference_stress is set (the velocity "
-            "scales with a power of normal_stress); unset it for a test without normal "
-            "stress",
-        )
-    p = 0.5 if t.shear_velocity_exponent is None else t.shear_velocity_exponent
-    # np.sqrt for 0.5, as before the exponent was a key: the same velocity to the last bit
-    f = np.sqrt(t.normal_stress / ref) if p == 0.5 else (t.normal_stress / ref) ** p
-    return float(t.shear_velocity * f)
 
 
 def max_shear_displacement(scene) -> float:

@@ -96,7 +96,7 @@ def scene_warnings(scene, meshed) -> list[str]:
     cp = p_wave_speed(r.young_modulus, r.poisson_ratio, r.density)
     t = scene.test
     if t.kind == "direct_shear":
-        from dfem.labtests.direct_shear import shear_velocity
+        from dfem.scene.rates import shear_velocity
 
         v, key = shear_velocity(t), "test.shear_velocity"
     elif t.kind in ("ucs", "biaxial", "brazilian"):

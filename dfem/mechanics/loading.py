@@ -1,6 +1,6 @@
 """Loads and boundary conditions: node selection, tractions, rigid polygons, servo specs.
 
-Pure numpy helpers used by :class:`dfem.mechanics.model.ModelBuilder`; units per unit thickness.
+Pure numpy helpers used by :class:`dfem.mechanics.builder.ModelBuilder`; units per unit thickness.
 """
 
 from __future__ import annotations

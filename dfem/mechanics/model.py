@@ -1,4 +1,5 @@
-"""Model (static, built once), State (dynamic) and ModelBuilder (assemble by hand).
+"""Model (static, built once) and State (dynamic); :class:`dfem.mechanics.builder.ModelBuilder`
+assembles a Model by hand.
 
 Node numbering: the deformable nodes of every BlockMesh added, in order, then the slaved
 nodes of every rigid body (its polygon vertices, then any extra rigid points), body by
@@ -203,6 +204,4 @@ class State:
             self.node_v[idx, 1] = self.body_v[b, 1] + self.body_v[b, 2] * rx
 
 
-from dfem.mechanics.builder import ModelBuilder  # noqa: E402  (re-export; builder imports Model)
-
-__all__ = ["Model", "ModelBuilder", "State"]
+__all__ = ["Model", "State"]

@@ -110,6 +110,11 @@ def joint_segments(scene: Scene, region: np.ndarray) -> list[JointSegment]:
     return out
 
 
+#: the direct shear box's gap between its halves / specimen height: the band model's width
+#: and the zone grading are measured in it here, and the direct shear template builds its
+#: box with it (dfem.labtests.direct_shear)
+BOX_GAP_FRACTION = 0.10
+
 #: the Voronoi band must be at least this many box gaps wide (docs/labtests.md, band model)
 BAND_MIN_GAPS = 2.0
 
@@ -133,7 +138,6 @@ def band_region(scene: Scene, outline: np.ndarray | None = None) -> np.ndarray |
     keep their flaws (:func:`dfem.geometry.voronoi.reaches_into`), the others are merged.
     """
     from dfem.errors import DfemInputError
-    from dfem.labtests.direct_shear import BOX_GAP_FRACTION
 
     t = scene.tessellation
     bw = t.band_width
@@ -278,7 +282,6 @@ def vertex_zone_floor(scene: Scene, tess: Tessellation, sizes) -> np.ndarray | N
     towards the band's outline. ``sizes``: the per-block sizes of :func:`block_zone_sizes`.
     """
     from dfem.errors import DfemInputError
-    from dfem.labtests.direct_shear import BOX_GAP_FRACTION
 
     g = scene.mesh.grading
     if not g:

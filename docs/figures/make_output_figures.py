@@ -23,7 +23,7 @@ def main() -> None:
     from dfem.mechanics.contact.driver import run_with_contacts
     from dfem.io.render import write_run_pictures
     from dfem.labtests.base import contact_laws, elastic
-    from dfem.mechanics.model import ModelBuilder
+    from dfem.mechanics.builder import ModelBuilder
     from dfem.scene import load_scene
     from dfem.mechanics.solver import Solver
 
