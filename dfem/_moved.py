@@ -32,6 +32,7 @@ MOVED = {
     "dfem.guards": "dfem.mechanics.guards",
     "dfem.kernels": "dfem.mechanics.kernels",
     "dfem.contact": "dfem.mechanics.contact",
+    "dfem.contact.softening": "dfem.mechanics.kernels.softening",
     "dfem.run": "dfem.labtests.run",
     "dfem.labtests.envelope": "dfem.studies.envelope",
     "dfem.labtests.biaxial_envelope": "dfem.studies.biaxial_envelope",

@@ -1,7 +1,7 @@
 """The linear softening contact law: fracture energies, peaks, unloading, mixed mode, input
 checks, and one interface through the explicit solver.
 
-The scalar law (:func:`dfem.mechanics.contact.softening.softening_update`, through its ``py_func``)
+The scalar law (:func:`dfem.mechanics.kernels.softening.softening_update`, through its ``py_func``)
 is driven along prescribed displacement paths as the kernel drives it: bonded contacts
 through the softening law, failed ones through :func:`coulomb_update` unbonded. The energy
 dissipated is measured from the path alone, as the work put in (trapezoid rule on the
@@ -22,8 +22,8 @@ from dfem.io.fields import contact_arrays
 from dfem.mechanics.builder import ModelBuilder
 from dfem.mechanics.contact import FAIL_SHEAR, FAIL_TENSION, MODE_OPEN, ContactLaw, Contacts
 from dfem.mechanics.contact.laws import coulomb_update
-from dfem.mechanics.contact.softening import softening_update
 from dfem.mechanics.kernels import contacts as kc
+from dfem.mechanics.kernels.softening import softening_update
 from dfem.mechanics.solver import Solver
 from dfem.scene import scene_from_dict
 

@@ -20,8 +20,8 @@ from dfem.mechanics.contact.laws import (
     coulomb_update,
     update,
 )
-from dfem.mechanics.contact.softening import softening_update
 from dfem.mechanics.contact.state import Contacts
+from dfem.mechanics.kernels.softening import softening_update
 
 __all__ = [
     "FAIL_NONE",

@@ -30,8 +30,8 @@ import numpy as np
 from numba import njit, prange
 from numba.extending import overload
 
-from dfem.mechanics.contact.laws import FAIL_NONE, MODE_OPEN, coulomb_update
-from dfem.mechanics.contact.softening import softening_update
+from dfem.mechanics.kernels.coulomb import FAIL_NONE, MODE_OPEN, coulomb_update
+from dfem.mechanics.kernels.softening import softening_update
 
 # ci columns
 CI_NODE, CI_EDGE, CI_MAT, CI_FSTEP = 0, 1, 2, 3

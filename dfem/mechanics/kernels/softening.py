@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from numba import njit
 
-from dfem.mechanics.contact.laws import (
+from dfem.mechanics.kernels.coulomb import (
     FAIL_NONE,
     FAIL_SHEAR,
     FAIL_TENSION,
