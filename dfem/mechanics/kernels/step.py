@@ -23,87 +23,39 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from dfem.mechanics.kernels.bodies import bodies_update, place_slaves  # noqa: F401 (ks.place_slaves)
 from dfem.mechanics.kernels.contacts import contact_stored, contacts_pending
+from dfem.mechanics.kernels.dofs import (  # noqa: F401 (ks.<name> for the Python side)
+    DAMP_LOCAL,
+    DAMP_NONE,
+    DAMP_VISCOUS,
+    E_IN_ABS,
+    E_KIN,
+    E_KIN_HALF,
+    E_SPRING,
+    E_STRAIN,
+    ENERGY_SIZE,
+    F_MEAN,
+    F_UNBAL,
+    SERVO_COLUMNS,
+    STATUS_CONTACTS,
+    STATUS_NONFINITE,
+    STATUS_OK,
+    STATUS_RUNAWAY,
+    W_CONTACT,
+    W_CONTACT_H2,
+    W_DAMP,
+    W_DAMP_H2,
+    W_EXT,
+    W_EXT_H2,
+    W_REACT,
+    W_REACT_H2,
+    _store,
+    dof_books,
+    dof_update,
+)
 from dfem.mechanics.kernels.interactions import interaction_forces, pressure_forces
 from dfem.mechanics.kernels.zones import zone_forces_soa, zone_rows_range
-
-#: columns of the servo table (bodies_update)
-SERVO_COLUMNS = 8
-
-# indices into the ``energy`` accumulator array
-E_STRAIN = 0  # strain energy of the zones at t [J/m]
-E_KIN_HALF = 1  # kinetic energy at t + dt/2 [J/m]
-E_KIN = 2  # kinetic energy at t, 0.5 m v(t-dt/2).v(t+dt/2) [J/m]
-# works accumulated through t + dt/2 (centred velocity), in this order:
-W_EXT = 3  # work of applied forces, tractions, pressures, gravity [J/m]
-W_CONTACT = 4  # work of interaction forces (springs, contacts) on the model [J/m]
-W_DAMP = 5  # work dissipated by damping [J/m]
-W_REACT = 6  # work of reactions at prescribed-velocity DOFs (incl. servo) [J/m]
-# ... and the second half of the last step's increments (subtract to report at time t)
-W_EXT_H2 = 7
-W_CONTACT_H2 = 8
-W_DAMP_H2 = 9
-W_REACT_H2 = 10
-E_SPRING = 11  # energy stored in springs at t [J/m]
-E_IN_ABS = 12  # sum of |work increments| put in, for the guard [J/m]
-F_UNBAL = 13  # largest |unbalanced force| over free DOFs at the last step [N/m]
-F_MEAN = 14  # mean |zone + external + contact force| per DOF at the last step [N/m]
-ENERGY_SIZE = 15
-
-DAMP_NONE = 0
-DAMP_LOCAL = 1
-DAMP_VISCOUS = 2
-
-STATUS_OK = 0
-STATUS_NONFINITE = 1
-STATUS_RUNAWAY = 2
-STATUS_CONTACTS = 3  # the contact layer needs Python (broad-phase rebuild): call again
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def dof_update(m, v, f_all, mode, v_pres, dt, dkind, alpha, cvisc):
-    """One degree of freedom: returns (v_new, f_damp, f_react) [m/s, N/m, N/m].
-
-    ``f_all`` is the total force; ``mode`` 0 = free, 1 = prescribed velocity ``v_pres``
-    (``f_react`` is then the reaction that imposes it, ``m dv/dt - f_all``). For a free DOF
-    ``v_pres`` is the reference velocity of local damping (0 unless a test sets it): the
-    damping force opposes the velocity relative to it, so a part that a test moves steadily
-    (the upper half of a shear box) is not dragged by -alpha |F| sign(v).
-
-    Both the free and the prescribed results are formed and one is returned (no early
-    return): that lets a loop of it vectorise (:func:`_nodes_flat`) and changes no value.
-    """
-    if dkind == DAMP_LOCAL:
-        s = 0.0
-        rel = v - v_pres
-        if rel > 0.0:
-            s = 1.0
-        elif rel < 0.0:
-            s = -1.0
-        fd = -alpha * abs(f_all) * s
-        vf = v + dt * (f_all + fd) / m
-    elif dkind == DAMP_VISCOUS:
-        h = 0.5 * cvisc * dt
-        vf = (v * (1.0 - h) + dt * f_all / m) / (1.0 + h)
-        fd = m * (vf - v) / dt - f_all
-    else:
-        vf = v + dt * f_all / m
-        fd = 0.0
-    fr = m * (v_pres - v) / dt - f_all
-    if mode != 0:
-        return v_pres, 0.0, fr
-    return vf, fd, 0.0
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def dof_books(v, vn, dt, f_load, f_con, f_damp, f_react):
-    """One DOF's work increments: (ext, contact, damping dissipated, reaction) over the full
-    step with the centred velocity, then the same over the step's second half
-    (``f v(t+dt/2) dt/2``, subtracted to report the books at time t)."""
-    va = 0.5 * (v + vn) * dt
-    h = 0.5 * vn * dt
-    return (f_load * va, f_con * va, -f_damp * va, f_react * va,
-            f_load * h, f_con * h, -f_damp * h, f_react * h)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -420,134 +372,6 @@ def zones_and_nodes_ser(zones, nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, a
     acc[E_STRAIN] = zone_forces_soa(zone_nodes, zone_in, zone_out, node_x, node_f, last)
     nodes_vec(nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, last, acc)
 
-
-@njit(cache=True, error_model="numpy")
-def _store(acc, keh, ke, fun, fref, n_def, w0, w1, w2, w3, w4, w5, w6, w7):
-    """Book one step of the deformable nodes (works in :func:`dof_books` order)."""
-    acc[E_KIN_HALF] = keh
-    acc[E_KIN] = ke
-    acc[W_EXT] += w0
-    acc[W_CONTACT] += w1
-    acc[W_DAMP] += w2
-    acc[W_REACT] += w3
-    acc[W_EXT_H2] = w4
-    acc[W_CONTACT_H2] = w5
-    acc[W_DAMP_H2] = w6
-    acc[W_REACT_H2] = w7
-    acc[E_IN_ABS] += abs(w0) + abs(w1) + abs(w3)
-    acc[F_UNBAL] = fun
-    acc[F_MEAN] = fref / max(1, 2 * n_def)
-
-
-@njit(cache=True, error_model="numpy")
-def bodies_update(bodies, node_x, node_v, node_fc, node_fl, node_fe, dt, dkind, alpha, cvisc,
-                  acc):
-    """Rigid bodies: reduce slaved-node forces, integrate (x, y, theta), place slaved nodes.
-
-    ``bodies = (body_q, body_v, body_f, body_mass, body_inertia, body_fe, body_mode,
-    body_vpres, body_servo, body_node_ptr, slave_r)``; ``body_mode`` (nb, 3) is 0 free,
-    1 prescribed velocity, 2 servo; ``body_servo`` (nb, SERVO_COLUMNS) = (dof, target force
-    [N/m], gain [m/s per N/m], max speed [m/s], 1 / integral steps, integral velocity [m/s],
-    target stiffness [N/m per m], reference position [m]); the integral velocity (the PI
-    servo's state) is written here; the target is ``F0 + k (q - q0)``, not past zero;
-    ``slave_r`` (ns, 2) [m] slaved-node offsets from
-    the centroid at theta = 0; slaved nodes of body b are ``n_def + body_node_ptr[b] ...``.
-    """
-    (body_q, body_v, body_f, body_mass, body_inertia, body_fe, body_mode, body_vpres,
-     body_servo, body_node_ptr, slave_r) = bodies
-    n_def = node_x.shape[0] - slave_r.shape[0]
-    keh = 0.0
-    ke = 0.0
-    w = np.zeros(8)
-    fc = np.zeros(3)
-    fl = np.zeros(3)
-    for b in range(body_q.shape[0]):
-        cx = body_q[b, 0]
-        cy = body_q[b, 1]
-        fc[:] = 0.0
-        fl[0] = body_fe[b, 0]
-        fl[1] = body_fe[b, 1]
-        fl[2] = body_fe[b, 2]
-        for s in range(body_node_ptr[b], body_node_ptr[b + 1]):
-            i = n_def + s
-            rx = node_x[i, 0] - cx
-            ry = node_x[i, 1] - cy
-            gx = node_fc[i, 0]
-            gy = node_fc[i, 1]
-            hx = node_fl[i, 0] + node_fe[i, 0]
-            hy = node_fl[i, 1] + node_fe[i, 1]
-            fc[0] += gx
-            fc[1] += gy
-            fc[2] += rx * gy - ry * gx
-            fl[0] += hx
-            fl[1] += hy
-            fl[2] += rx * hy - ry * hx
-            node_fc[i, 0] = 0.0
-            node_fc[i, 1] = 0.0
-            node_fl[i, 0] = 0.0
-            node_fl[i, 1] = 0.0
-        for d in range(3):
-            body_f[b, d] = fc[d] + fl[d]
-        for d in range(3):
-            m = body_mass[b] if d < 2 else body_inertia[b]
-            mode = body_mode[b, d]
-            vp = body_vpres[b, d]
-            if mode == 2:
-                ft = body_servo[b, 1] + body_servo[b, 6] * (body_q[b, d] - body_servo[b, 7])
-                if ft * body_servo[b, 6] < 0.0:
-                    ft = 0.0  # a constant-stiffness target does not turn into a pull
-                vprop = body_servo[b, 2] * (ft + body_f[b, d])
-                vmax = body_servo[b, 3]
-                vint = body_servo[b, 5] + vprop * body_servo[b, 4]
-                vint = min(max(vint, -vmax), vmax)  # no wind-up beyond the speed limit
-                body_servo[b, 5] = vint
-                vp = min(max(vprop + vint, -vmax), vmax)
-            v = body_v[b, d]
-            vn, fd, fr = dof_update(m, v, body_f[b, d], 1 if mode != 0 else 0, vp, dt, dkind,
-                                    alpha, cvisc)
-            bk = dof_books(v, vn, dt, fl[d], fc[d], fd, fr)
-            for j in range(8):
-                w[j] += bk[j]
-            body_v[b, d] = vn
-            body_q[b, d] += dt * vn
-            keh += 0.5 * m * vn * vn
-            ke += 0.5 * m * v * vn
-        cs = np.cos(body_q[b, 2])
-        sn = np.sin(body_q[b, 2])
-        om = body_v[b, 2]
-        for s in range(body_node_ptr[b], body_node_ptr[b + 1]):
-            i = n_def + s
-            rx = cs * slave_r[s, 0] - sn * slave_r[s, 1]
-            ry = sn * slave_r[s, 0] + cs * slave_r[s, 1]
-            node_x[i, 0] = body_q[b, 0] + rx
-            node_x[i, 1] = body_q[b, 1] + ry
-            node_v[i, 0] = body_v[b, 0] - om * ry
-            node_v[i, 1] = body_v[b, 1] + om * rx
-    acc[E_KIN_HALF] += keh
-    acc[E_KIN] += ke
-    for j in range(4):
-        acc[W_EXT + j] += w[j]
-        acc[W_EXT_H2 + j] += w[4 + j]
-    acc[E_IN_ABS] += abs(w[0]) + abs(w[1]) + abs(w[3])
-
-
-@njit(cache=True, error_model="numpy")
-def place_slaves(body_q, body_v, body_node_ptr, slave_r, node_x, node_v):
-    """Slaved node positions and velocities from the body poses: the same formulas as the
-    end of :func:`bodies_update` (so re-placing nodes it placed changes nothing)."""
-    n_def = node_x.shape[0] - slave_r.shape[0]
-    for b in range(body_q.shape[0]):
-        cs = np.cos(body_q[b, 2])
-        sn = np.sin(body_q[b, 2])
-        om = body_v[b, 2]
-        for s in range(body_node_ptr[b], body_node_ptr[b + 1]):
-            i = n_def + s
-            rx = cs * slave_r[s, 0] - sn * slave_r[s, 1]
-            ry = sn * slave_r[s, 0] + cs * slave_r[s, 1]
-            node_x[i, 0] = body_q[b, 0] + rx
-            node_x[i, 1] = body_q[b, 1] + ry
-            node_v[i, 0] = body_v[b, 0] - om * ry
-            node_v[i, 1] = body_v[b, 1] + om * rx
 
 
 # nogil: the chunk runs without Python's lock, so that a VTU frame can be compressed and
