@@ -76,35 +76,62 @@ def max_shear_displacement(scene) -> float:
 
 
 def build(scene: Scene) -> LabTest:
-    sp, t = scene.specimen, scene.test
-    if sp.shape != "rectangle":
-        raise DfemInputError(
-            "specimen.shape", sp.shape, 'the direct shear test needs a "rectangle"'
-        )
-    W, H = sp.width, sp.height
-    ys = H / 2 if t.shear_plane_y is None else t.shear_plane_y
-    if not 0.1 * H < ys < 0.9 * H:
-        raise DfemInputError(
-            "test.shear_plane_y",
-            ys,
-            f"must lie inside the specimen, in ({0.1 * H:g}, {0.9 * H:g}) m",
-        )
-    v = shear_velocity(t)
-    traction = t.normal_loading == "traction"
-    tilting = t.normal_loading == "tilting_platen"
-    if traction and t.normal_stiffness is not None:
-        raise DfemInputError(
-            "test.normal_loading", t.normal_loading,
-            'constant normal stiffness (test.normal_stiffness) needs the servo platen: '
-            'normal_loading = "platen"',
-        )
-    gap = BOX_GAP_FRACTION * H
-    tw = WALL_FRACTION * H
-    clear = PLATEN_CLEARANCE_FRACTION * W
-    pt = 0.2 * H
+    """The direct shear test of ``scene``, in named steps: the specimen's geometry and
+    loading (:class:`DirectShear`), the box, the platen and its servo, the contacts (with
+    the model), and the histories and stop rule (:meth:`DirectShear.lab_test`)."""
+    ds = DirectShear(scene)
+    ds.build_model()
+    return ds.lab_test()
 
-    def add_box(b, meshed):
-        rho = scene.rock.density
+
+class DirectShear:
+    """A direct shear test being built: read the scene (``__init__``: the specimen), then
+    :meth:`build_model` (the box, the platen and servo, the contacts), then
+    :meth:`lab_test` (histories, consolidation, stop rule and result)."""
+
+    WALLS = ("lower_left", "lower_right", "upper_left", "upper_right")
+
+    def __init__(self, scene: Scene):
+        """The specimen: its size, the shear plane, the loading, and the box dimensions."""
+        self.scene = scene
+        sp, t = scene.specimen, scene.test
+        self.t = t
+        if sp.shape != "rectangle":
+            raise DfemInputError(
+                "specimen.shape", sp.shape, 'the direct shear test needs a "rectangle"'
+            )
+        W, H = sp.width, sp.height
+        self.W, self.H = W, H
+        ys = H / 2 if t.shear_plane_y is None else t.shear_plane_y
+        if not 0.1 * H < ys < 0.9 * H:
+            raise DfemInputError(
+                "test.shear_plane_y",
+                ys,
+                f"must lie inside the specimen, in ({0.1 * H:g}, {0.9 * H:g}) m",
+            )
+        self.ys = ys
+        self.v = shear_velocity(t)
+        self.traction = t.normal_loading == "traction"
+        self.tilting = t.normal_loading == "tilting_platen"
+        if self.traction and t.normal_stiffness is not None:
+            raise DfemInputError(
+                "test.normal_loading", t.normal_loading,
+                'constant normal stiffness (test.normal_stiffness) needs the servo platen: '
+                'normal_loading = "platen"',
+            )
+        self.gap = BOX_GAP_FRACTION * H
+        self.tw = WALL_FRACTION * H
+        self.clear = PLATEN_CLEARANCE_FRACTION * W
+        self.pt = 0.2 * H
+        self.kcns = t.normal_stiffness
+        self.top_nodes: list[int] = []  # filled by add_platen with normal_loading = "traction"
+
+    # ------------------------------------------------------------------ the box
+    def add_box(self, b, meshed) -> dict:
+        """The shear box (fixed lower half, upper walls held still until the shear starts)
+        and the platen: ``build_common``'s ``add_bodies``; returns the body ids."""
+        W, H, ys, gap, tw, pt = self.W, self.H, self.ys, self.gap, self.tw, self.pt
+        rho = self.scene.rock.density
         ids = {
             "base": b.add_rigid(rect(-tw, -pt, W + tw, 0.0), density=rho),
             "lower_left": b.add_rigid(rect(-tw, 0.0, 0.0, ys - gap / 2), density=rho),
@@ -112,14 +139,30 @@ def build(scene: Scene) -> LabTest:
             "upper_left": b.add_rigid(rect(-tw, ys + gap / 2, 0.0, 1.5 * H), density=rho),
             "upper_right": b.add_rigid(rect(W, ys + gap / 2, W + tw, 1.5 * H), density=rho),
         }
-        if traction:
+        self.add_platen(b, ids)
+        for k in ("base", "lower_left", "lower_right"):
+            b.fix_body(ids[k])
+        # consolidation first: the upper box stands still until the servo holds the normal
+        # stress; prepare() below then sets the shear velocity
+        for k in ("upper_left", "upper_right"):
+            b.set_body_velocity(ids[k], x=0.0, y=0.0, r=0.0)
+        if not self.traction:
+            self.platen_servo(b, ids["platen"])
+        return ids
+
+    # ------------------------------------------------------------------ platen and servo
+    def add_platen(self, b, ids: dict) -> None:
+        """The top platen (``ids["platen"]``), or under ``normal_loading = "traction"`` the
+        normal stress as a dead load on the specimen's top boundary."""
+        t, W, H = self.t, self.W, self.H
+        if self.traction:
             # the normal stress as a dead load on the specimen's top boundary, the top free
             # to deform and tilt (UDEC's stress boundary): no platen
             def on_top(x, y):
                 return y > H * (1 - 1e-9)
 
-            top_nodes.extend(np.flatnonzero(on_top(*b.deformable_x().T)).tolist())
-            if not top_nodes:
+            self.top_nodes.extend(np.flatnonzero(on_top(*b.deformable_x().T)).tolist())
+            if not self.top_nodes:
                 raise DfemInputError(
                     "test.normal_loading", t.normal_loading,
                     'a traction needs deformable blocks along the specimen\'s top (not '
@@ -127,128 +170,160 @@ def build(scene: Scene) -> LabTest:
                 )
             b.apply_traction(b.segments_where(on_top), (0.0, -float(t.normal_stress)))
         else:
-            ids["platen"] = b.add_rigid(rect(clear, H, W - clear, H + pt), density=rho)
-        for k in ("base", "lower_left", "lower_right"):
-            b.fix_body(ids[k])
-        # consolidation first: the upper box stands still until the servo holds the normal
-        # stress; prepare() below then sets the shear velocity
-        for k in ("upper_left", "upper_right"):
-            b.set_body_velocity(ids[k], x=0.0, y=0.0, r=0.0)
-        if not traction:
-            # rotation prescribed (zero) for "platen", free for "tilting_platen"
-            b.set_body_velocity(ids["platen"], x=0.0, r=None if tilting else 0.0)
-            b.servo_body(ids["platen"], "y", t.normal_stress, W, push=-1)
-        return ids
+            ids["platen"] = b.add_rigid(rect(self.clear, H, W - self.clear, H + self.pt),
+                                        density=self.scene.rock.density)
 
-    walls = ("lower_left", "lower_right", "upper_left", "upper_right")
-    top_nodes: list[int] = []  # filled by add_box with normal_loading = "traction"
-    meshed, model, solver, contacts, state, bodies, t_setup = build_common(
-        scene, add_box, **body_contacts(scene, walls, 0.0, "box_wall")
-    )
-    moving = [bodies["upper_left"], bodies["upper_right"]] + (
-        [] if traction else [bodies["platen"]])
-    p = None if traction else bodies["platen"]
-    top = np.asarray(top_nodes, dtype=np.int64)
-    x_ul0 = float(state.body_q[bodies["upper_left"], 0])
+    def platen_servo(self, b, platen: int) -> None:
+        """The platen moves with the upper box horizontally; a servo holds the normal
+        stress vertically. Its rotation is prescribed (zero) for "platen", free for
+        "tilting_platen"."""
+        b.set_body_velocity(platen, x=0.0, r=None if self.tilting else 0.0)
+        b.servo_body(platen, "y", self.t.normal_stress, self.W, push=-1)
 
-    def top_y(st) -> float:
+    # ------------------------------------------------------------------ contacts
+    def build_model(self) -> None:
+        """Specimen, box and platen into a model, its solver and contacts (the walls
+        frictionless: their own contact law "box_wall")."""
+        scene = self.scene
+        (self.meshed, self.model, self.solver, self.contacts, self.state, self.bodies,
+         self.t_setup) = build_common(
+            scene, self.add_box, **body_contacts(scene, self.WALLS, 0.0, "box_wall")
+        )
+        bodies, state = self.bodies, self.state
+        self.moving = [bodies["upper_left"], bodies["upper_right"]] + (
+            [] if self.traction else [bodies["platen"]])
+        self.p = None if self.traction else bodies["platen"]
+        self.top = np.asarray(self.top_nodes, dtype=np.int64)
+        self.x_ul0 = float(state.body_q[bodies["upper_left"], 0])
+        # reset after consolidation (LabTest.stage); r_p0 only for the tilting platen
+        self.ref = {"y_p0": self.top_y(state), "r_p0": 0.0}
+        self.walls_up = [bodies["upper_left"], bodies["upper_right"]]
+        self.dmax = max_shear_displacement(scene)
+        self.drop = stop_fraction(self.t)
+        self.plateau = self.t.plateau_length
+        # the curve so far, kept in step with the rows the stop rule sees (a resumed run
+        # hands it the restored rows at once)
+        self.curve_d: list[float] = []
+        self.curve_tau: list[float] = []
+
+    # ------------------------------------------------------------------ histories
+    def top_y(self, st) -> float:
         """The top's height: the platen's, or the mean of the top nodes under a traction."""
-        return float(st.node_x[top, 1].mean()) if traction else float(st.body_q[p, 1])
+        if self.traction:
+            return float(st.node_x[self.top, 1].mean())
+        return float(st.body_q[self.p, 1])
 
-    def normal_stress(st) -> float:
-        return float(t.normal_stress) if traction else float(st.body_f[p, 1]) / W
+    def normal_stress(self, st) -> float:
+        if self.traction:
+            return float(self.t.normal_stress)
+        return float(st.body_f[self.p, 1]) / self.W
 
-    # reset after consolidation (LabTest.stage); r_p0 only for the tilting platen
-    ref = {"y_p0": top_y(state), "r_p0": 0.0}
+    def cns_target(self, st) -> float:
+        """Constant normal stiffness: sigma_n0 + k_n * dilation once shearing has begun."""
+        t = self.t
+        if not self.ref.get("shearing"):
+            return float(t.normal_stress)
+        return max(t.normal_stress + self.kcns * (self.top_y(st) - self.ref["y_p0"]), 0.0)
 
-    kcns = t.normal_stiffness
-    rising = t.shear_box == "rising"
-    every = scene.output.history_every
-    walls_up = [bodies["upper_left"], bodies["upper_right"]]
+    def measure(self, st) -> dict:
+        row = common_row(st, self.solver, self.contacts)
+        dil = self.top_y(st) - self.ref["y_p0"]
+        row.update(
+            {
+                "shear_displacement": float(st.body_q[self.bodies["upper_left"], 0])
+                - self.x_ul0,
+                "shear_stress": -float(st.body_f[self.moving, 0].sum()) / self.W,
+                "normal_stress": self.normal_stress(st),
+                "normal_displacement": dil,
+            }
+        )
+        p = self.p
+        if p is not None:
+            # the part of shear_stress that enters through the platen's friction (the rest
+            # through the upper box walls): where the shear load goes into the specimen
+            row["platen_shear_stress"] = -float(st.body_f[p, 0]) / self.W
+        if self.tilting:
+            row["platen_rotation"] = float(st.body_q[p, 2] - self.ref["r_p0"])
+        if self.kcns is not None:
+            row["normal_stress_target"] = self.cns_target(st)
+        return row
 
-    def follow_top(st):
+    def columns(self) -> list[str]:
+        return history_columns(
+            ["shear_displacement", "shear_stress", "normal_stress", "normal_displacement"]
+            + ([] if self.traction else ["platen_shear_stress"])
+            + (["platen_rotation"] if self.tilting else [])
+            + ([] if self.kcns is None else ["normal_stress_target"])
+        )
+
+    def follow_top(self, st) -> None:
         """``test.shear_box = "rising"``: before each chunk, the upper walls' vertical
         velocity is the top's rise rate over the last chunk plus the offset between their
         rise and the top's since shearing began, closed over one chunk, so the walls keep
         their height on the specimen to within the top's movement in a chunk."""
-        y_top = top_y(st)
+        ref, solver = self.ref, self.solver
+        y_top = self.top_y(st)
         rise = y_top - ref["y_p0"]
         last = ref.get("y_top_last", y_top)
         ref["y_top_last"] = y_top
-        y_w = float(st.body_q[walls_up[0], 1])
-        span = every * solver.dt
+        y_w = float(st.body_q[self.walls_up[0], 1])
+        span = self.scene.output.history_every * solver.dt
         vy = (y_top - last) / span + (rise - (y_w - ref["y_w0"])) / span
         m = solver.model
         vp = np.array(m.body_vpres)
-        vp[walls_up, 1] = vy
+        vp[self.walls_up, 1] = vy
         solver.model = m.with_controls(body_vpres=vp)
 
-    def measure(st):
-        row = common_row(st, solver, contacts)
-        dil = top_y(st) - ref["y_p0"]
-        row.update(
-            {
-                "shear_displacement": float(st.body_q[bodies["upper_left"], 0]) - x_ul0,
-                "shear_stress": -float(st.body_f[moving, 0].sum()) / W,
-                "normal_stress": normal_stress(st),
-                "normal_displacement": dil,
-            }
-        )
-        if p is not None:
-            # the part of shear_stress that enters through the platen's friction (the rest
-            # through the upper box walls): where the shear load goes into the specimen
-            row["platen_shear_stress"] = -float(st.body_f[p, 0]) / W
-        if tilting:
-            row["platen_rotation"] = float(st.body_q[p, 2] - ref["r_p0"])
-        if kcns is not None:
-            row["normal_stress_target"] = cns_target(st)
-        return row
+    # ------------------------------------------------------------------ consolidation
+    def prepare(self, st) -> list[str]:
+        """Consolidate under the normal stress, then start shearing; returns the warning
+        of an unsettled consolidation (or nothing)."""
+        y_start, prev, y, done = self.consolidate(st)
+        self.start_shearing(st, done)
+        if done:
+            return []
+        return [self.unsettled_warning(st, y_start, prev, y)]
 
-    def cns_target(st) -> float:
-        """Constant normal stiffness: sigma_n0 + k_n * dilation once shearing has begun."""
-        if not ref.get("shearing"):
-            return float(t.normal_stress)
-        return max(t.normal_stress + kcns * (top_y(st) - ref["y_p0"]), 0.0)
+    CHUNK = 200  #: steps between the consolidation's checks
 
-    dmax = max_shear_displacement(scene)
-    drop = stop_fraction(t)
-    plateau = t.plateau_length
-    # the curve so far, kept in step with the rows the stop rule sees (a resumed run hands
-    # it the restored rows at once)
-    curve_d: list[float] = []
-    curve_tau: list[float] = []
-
-    def prepare(st):
-        """Consolidate under the normal stress, then start shearing."""
+    def consolidate(self, st) -> tuple[float, float, float, bool]:
+        """Run until the top settles (and a platen holds the normal stress), at most
+        CONSOLIDATION_MAX_STEPS; returns (start, last-but-one and last top heights, settled)."""
         from dfem.mechanics.contact.driver import run_with_contacts
 
-        target = t.normal_stress
-        chunk = 200
-        y_start = last = prev = y = top_y(st)
+        target = self.t.normal_stress
+        chunk = self.CHUNK
+        y_start = last = prev = y = self.top_y(st)
         done = False
         for i in range(CONSOLIDATION_MAX_STEPS // chunk):
-            run_with_contacts(solver, st, contacts, chunk, chunk=chunk)
+            run_with_contacts(self.solver, st, self.contacts, chunk, chunk=chunk)
             # settled: the top's movement over a chunk is below 1 % of its settlement so far.
             # A platen must also hold the normal stress; the stress alone is not enough, since
             # it is reached while the specimen still moves, and what the platen then moves is
             # booked as dilation (docs/labtests.md, "The zero of the normal displacement")
-            y = top_y(st)
+            y = self.top_y(st)
             done = i >= 2 and abs(y - last) <= CONSOLIDATION_TOL * abs(y - y_start)
             prev, last = last, y
-            if not traction:
-                done = done and (abs(normal_stress(st) - target)
+            if not self.traction:
+                done = done and (abs(self.normal_stress(st) - target)
                                  <= CONSOLIDATION_TOL * max(target, 1.0))
             if done:
                 break
-        ref["consolidation_settled"] = bool(done)
-        ref["y_p0"] = top_y(st)
-        ref["y_w0"] = float(st.body_q[bodies["upper_left"], 1])
-        if tilting:
-            ref["r_p0"] = float(st.body_q[p, 2])
+        return y_start, prev, y, done
+
+    def start_shearing(self, st, settled: bool) -> None:
+        """The zero of the histories, then the upper box (and what moves with it) at the
+        shear velocity."""
+        ref, v, ys, solver = self.ref, self.v, self.ys, self.solver
+        ref["consolidation_settled"] = bool(settled)
+        ref["y_p0"] = self.top_y(st)
+        ref["y_w0"] = float(st.body_q[self.bodies["upper_left"], 1])
+        if self.tilting:
+            ref["r_p0"] = float(st.body_q[self.p, 2])
         ref["shearing"] = True
         m = solver.model
         vp = np.array(m.body_vpres)
-        for bid in moving:
+        for bid in self.moving:
             vp[bid, 0] = v
         # free rigid blocks above the plane (tessellation.outer = "rigid") are damped
         # relative to the upper box too
@@ -262,47 +337,51 @@ def build(scene: Scene) -> LabTest:
         upper = m.node_x0[: m.deformable_node_count, 1] > ys
         nv[free_x & upper, 0] = v
         solver.model = m.with_controls(body_vpres=vp, node_vpres=nv)
-        if kcns is not None:
+        if self.kcns is not None:
             # constant normal stiffness: the servo's target follows the platen every step,
             # sigma_n0 + k_n (y - y0) (push = -1: the platen pushes down)
-            solver.set_servo_stiffness(p, -kcns * W, ref["y_p0"])
-        if done:
-            return []
+            solver.set_servo_stiffness(self.p, -self.kcns * self.W, ref["y_p0"])
+
+    def unsettled_warning(self, st, y_start: float, prev: float, y: float) -> str:
         # shearing starts anyway, so that the run ends and its history can be read, but
         # the user must know that the dilation's zero and maybe the peak carry the
         # consolidation's motion
-        sn_now = normal_stress(st)
+        target = self.t.normal_stress
+        sn_now = self.normal_stress(st)
         moved = abs(y - y_start)
-        return [
+        return (
             f"test.normal_stress = {target:g} Pa: the consolidation did not settle within"
             f" {CONSOLIDATION_MAX_STEPS} steps (normal stress {sn_now:.4g} Pa, the top moved"
-            f" {abs(y - prev):.3g} m over the last {chunk} steps against {moved:.3g} m of"
+            f" {abs(y - prev):.3g} m over the last {self.CHUNK} steps against {moved:.3g} m of"
             f" settlement; settled: under {100 * CONSOLIDATION_TOL:g} % of it"
-            + ("" if traction else
+            + ("" if self.traction else
                f", with the normal stress within {100 * CONSOLIDATION_TOL:g} % of the target")
             + ");"
             " shearing started anyway, so the normal displacement and the peak may include"
             " the consolidation's motion. The specimen may be failing under the normal"
             " stress alone: check its strength and the flaw and joint properties"
-        ]
+        )
 
-    def stop(rows):
+    # ------------------------------------------------------------------ stop and result
+    def stop(self, rows) -> bool:
         """At the row that confirms the peak (a lasting post-peak drop or a residual
         plateau, dfem.labtests.peak), or at the maximum shear displacement."""
+        curve_d, curve_tau = self.curve_d, self.curve_tau
         for r in rows[len(curve_d):]:
             curve_d.append(r["shear_displacement"])
             curve_tau.append(r["shear_stress"])
-        if curve_d[-1] >= dmax:
+        if curve_d[-1] >= self.dmax:
             return True
-        return confirmed(np.asarray(curve_d), np.asarray(curve_tau), len(curve_d) - 1, drop,
-                         plateau_length=plateau) is not None
+        return confirmed(np.asarray(curve_d), np.asarray(curve_tau), len(curve_d) - 1,
+                         self.drop, plateau_length=self.plateau) is not None
 
-    def result(rows):
+    def result(self, rows) -> dict:
+        t, kcns = self.t, self.kcns
         d = np.array([r["shear_displacement"] for r in rows])
         tau = np.array([r["shear_stress"] for r in rows])
         dil = np.array([r["normal_displacement"] for r in rows])
         sn = np.array([r["normal_stress"] for r in rows])
-        pk = read_peak(d, tau, drop, plateau_length=plateau)
+        pk = read_peak(d, tau, self.drop, plateau_length=self.plateau)
         ip = pk.index
         last = d >= 0.9 * d[-1]
         fi = pk.first_index
@@ -329,38 +408,36 @@ def build(scene: Scene) -> LabTest:
                 else float(tau[pk.plateau[0]: pk.plateau[1] + 1].mean())),
             "stop_reason": ("max_shear_displacement" if pk.by is None
                             else "post_peak_drop" if pk.by == "drop" else "residual_plateau"),
-            "max_shear_displacement": float(dmax),
+            "max_shear_displacement": float(self.dmax),
             "normal_stiffness": None if kcns is None else float(kcns),
             # False when the consolidation reached its step cap unsettled (a warning says so)
-            "consolidation_settled": bool(ref.get("consolidation_settled", True)),
+            "consolidation_settled": bool(self.ref.get("consolidation_settled", True)),
         }
-    # the shear stage; consolidation steps come on top
-    max_steps = int(np.ceil(1.02 * dmax / v / solver.dt))
-    return LabTest(
-        scene=scene,
-        meshed=meshed,
-        model=model,
-        solver=solver,
-        contacts=contacts,
-        state=state,
-        measure=measure,
-        stop=stop,
-        result=result,
-        columns=history_columns(
-            ["shear_displacement", "shear_stress", "normal_stress", "normal_displacement"]
-            + ([] if traction else ["platen_shear_stress"])
-            + (["platen_rotation"] if tilting else [])
-            + ([] if kcns is None else ["normal_stress_target"])
-        ),
-        max_steps=max_steps,
-        loading_velocity=v,
-        setup_time_s=t_setup,
-        prepare=prepare,
-        control=follow_top if rising else None,
-        info={"box_gap": gap, "shear_plane_y": ys, "normal_loading": t.normal_loading,
-              "shear_box": t.shear_box},
-        stage=ref,
-    )
+
+    def lab_test(self) -> LabTest:
+        t = self.t
+        # the shear stage; consolidation steps come on top
+        max_steps = int(np.ceil(1.02 * self.dmax / self.v / self.solver.dt))
+        return LabTest(
+            scene=self.scene,
+            meshed=self.meshed,
+            model=self.model,
+            solver=self.solver,
+            contacts=self.contacts,
+            state=self.state,
+            measure=self.measure,
+            stop=self.stop,
+            result=self.result,
+            columns=self.columns(),
+            max_steps=max_steps,
+            loading_velocity=self.v,
+            setup_time_s=self.t_setup,
+            prepare=self.prepare,
+            control=self.follow_top if t.shear_box == "rising" else None,
+            info={"box_gap": self.gap, "shear_plane_y": self.ys,
+                  "normal_loading": t.normal_loading, "shear_box": t.shear_box},
+            stage=self.ref,
+        )
 
 
 def outline_wall_sides(lab) -> tuple[int, list]:
