@@ -26,6 +26,13 @@ class _Parser(argparse.ArgumentParser):
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="dfem", description="Deformable-block DEM of rock")
     sub = p.add_subparsers(dest="command", required=True)
+    for add in (_add_mesh, _add_run, _add_envelope, _add_biaxial_envelope, _add_compare,
+                _add_calibrate, _add_paper, _add_demo, _add_meshes):
+        add(sub)
+    return p
+
+
+def _add_mesh(sub) -> None:
     m = sub.add_parser(
         "mesh",
         help="tessellate and zone a scene; write mesh.msh, mesh.vtu,"
@@ -41,6 +48,9 @@ def _parser() -> argparse.ArgumentParser:
         help="override a scene key (dotted), e.g. tessellation.seed=3; KEY=null removes it"
         " (its default applies)",
     )
+
+
+def _add_run(sub) -> None:
     r = sub.add_parser(
         "run",
         help="run the scene's laboratory test; write result.json,"
@@ -69,6 +79,9 @@ def _parser() -> argparse.ArgumentParser:
         action="store_true",
         help="continue the run from the latest checkpoint in the output folder",
     )
+
+
+def _add_envelope(sub) -> None:
     e = sub.add_parser("envelope", help="a direct shear test at a list of normal stresses")
     e.add_argument("scene")
     e.add_argument("-o", "--out", required=True)
@@ -89,6 +102,9 @@ def _parser() -> argparse.ArgumentParser:
         help="run on a dask distributed scheduler, e.g. tcp://127.0.0.1:8786",
     )
     e.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+
+
+def _add_biaxial_envelope(sub) -> None:
     be = sub.add_parser(
         "biaxial-envelope",
         help="the rock's own envelope: UCS and biaxial tests at several confinements,"
@@ -112,11 +128,17 @@ def _parser() -> argparse.ArgumentParser:
     be.add_argument("--dask", default=None, metavar="ADDRESS",
                     help="run on a dask distributed scheduler")
     be.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+
+
+def _add_compare(sub) -> None:
     cm = sub.add_parser("compare", help="two envelopes compared seed by seed (paired)")
     cm.add_argument("a", metavar="A", help="a dfem envelope output folder or its envelope.csv")
     cm.add_argument("b", metavar="B", help="the same for the other scene")
     cm.add_argument("--json", default=None, metavar="PATH",
                     help="also write the comparison as JSON to PATH")
+
+
+def _add_calibrate(sub) -> None:
     c = sub.add_parser("calibrate", help="back-calculate a parameter to a target UCS")
     c.add_argument("scene")
     c.add_argument("-o", "--out", required=True)
@@ -124,6 +146,9 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--param", default="materials.flaw.cohesion")
     c.add_argument("--workers", type=int, default=None)
     c.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+
+
+def _add_paper(sub) -> None:
     pp = sub.add_parser("paper", help="reproduce every study of the seed paper")
     pp.add_argument("-o", "--out", required=True)
     pp.add_argument("--quick", action="store_true", help="coarse, short runs (a smoke test)")
@@ -150,13 +175,17 @@ def _parser() -> argparse.ArgumentParser:
         help="comma-separated studies: ucs, open_joints, closed_joints,"
         " persistence, tensile_strength, block_size",
     )
+
+
+def _add_demo(sub) -> None:
     d = sub.add_parser("demo", help="the default direct shear test (k = 0.5, closed joints, 1 MPa)")
     d.add_argument("-o", "--out", default="out/demo")
     d.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+
+
+def _add_meshes(sub) -> None:
     g = sub.add_parser("meshes", help="regenerate meshes/ from the scene files in examples/")
     g.add_argument("--check", action="store_true", help="compare instead of writing")
-    return p
-
 
 def _mesh(scene_path: str, out: str, sets: list[str]) -> int:
     from dfem.io.meshfiles import write_mesh_outputs
@@ -353,9 +382,37 @@ def _meshes(check: bool) -> int:
     return 0
 
 
+#: the subcommands that read a scene file and write into an output folder
+_SCENE_TO_FOLDER = ("mesh", "run", "envelope", "biaxial-envelope", "calibrate")
+
+
+def check_paths(args) -> None:
+    """Every input file and output path of the command, before any work (DfemInputError
+    naming the option): a scene that is no readable file, an output folder that is an
+    existing file or cannot be made, a ``--json`` path that is a folder."""
+    from dfem.io import paths
+
+    if args.command in _SCENE_TO_FOLDER:
+        paths.check_input_file(args.scene, "scene")
+    if getattr(args, "brazilian", None):
+        paths.check_input_file(args.brazilian, "--brazilian")
+    if args.command == "compare":
+        paths.check_input_path(args.a, "A")
+        paths.check_input_path(args.b, "B")
+        if args.json:
+            paths.check_output_file(args.json, "--json")
+    if getattr(args, "out", None) is not None:
+        paths.check_output_folder(args.out, "--out")
+    if args.command == "meshes" and not args.check:
+        from dfem.io.standard_meshes import repo_root
+
+        paths.check_output_folder(repo_root() / "meshes", "meshes")
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
+        check_paths(args)
         if args.command == "mesh":
             return _mesh(args.scene, args.out, args.set)
         if args.command == "run":

@@ -61,6 +61,10 @@ def run_scene(
     :class:`~dfem.errors.DfemInputError` for bad input before anything is written, and the
     solver's ``InstabilityError`` when the run goes unstable (outputs so far are kept).
     """
+    if outdir is not None:
+        from dfem.io.paths import check_output_folder
+
+        check_output_folder(outdir, "outdir")  # before the (long) build, as every input
     ckpt = load_resume(outdir) if resume else None  # input errors before the (long) build
     return run_test(build_test(scene), outdir, progress=progress, pictures=pictures,
                     checkpoint_every=checkpoint_every, resume=ckpt or False)
