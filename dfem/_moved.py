@@ -10,11 +10,10 @@ the file to its new place.
 from __future__ import annotations
 
 import importlib
-import importlib.abc
-import importlib.machinery
 import sys
 import types
 import warnings
+from importlib.machinery import ModuleSpec
 
 #: old module path -> new module path (a package's submodules follow it)
 MOVED = {
@@ -74,7 +73,10 @@ class _Forward(types.ModuleType):
         return sorted(set(dir(target)) | set(EXTRA.get(self.__name__, {})))
 
 
-class _Loader(importlib.abc.Loader):
+class _Loader:
+    """Makes the forwarding module of an old path (importlib.abc is not imported: it costs
+    tens of milliseconds at ``import dfem``)."""
+
     def __init__(self, new: str):
         self.new = new
 
@@ -92,12 +94,14 @@ class _Loader(importlib.abc.Loader):
         pass
 
 
-class MovedFinder(importlib.abc.MetaPathFinder):
+class MovedFinder:
+    """The ``sys.meta_path`` finder of the old module paths."""
+
     def find_spec(self, fullname, path=None, target=None):
         new = new_name(fullname)
         if new is None:
             return None
-        return importlib.machinery.ModuleSpec(fullname, _Loader(new))
+        return ModuleSpec(fullname, _Loader(new))
 
 
 def install() -> None:

@@ -17,6 +17,8 @@ from dfem.mechanics.kernels.dofs import (
 )
 
 
+# over 80 lines on purpose: one pass whose locals numba keeps in registers; split into
+# calls it would pass a dozen arrays per item (tests/test_room_sizes.py, KERNELS)
 @njit(cache=True, error_model="numpy")
 def bodies_update(bodies, node_x, node_v, node_fc, node_fl, node_fe, dt, dkind, alpha, cvisc,
                   acc):

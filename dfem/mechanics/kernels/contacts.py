@@ -158,6 +158,8 @@ def contact_rows(lo, hi, node_x, node_v, edge_nodes, ci, dt, rin, rout):
                            s, tx, ty, dt)
 
 
+# over 80 lines on purpose: one pass whose locals numba keeps in registers; split into
+# calls it would pass a dozen arrays per item (tests/test_room_sizes.py, KERNELS)
 @njit(cache=True, inline="always", error_model="numpy")
 def contact_one_from(c, s0, tx0, ty0, ln0, gap0, dus0, pre, node_x, node_v, edge_nodes,
                      edge_next, edge_prev, node_bwd, node_fwd, ci, cp, cs, cm, cside, cfo, dt):

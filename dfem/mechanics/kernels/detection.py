@@ -163,6 +163,8 @@ def _side_lw(i, sides, e, node_block, edge_block, block_rigid, node_bwd, node_fw
     return lw
 
 
+# over 80 lines on purpose: one pass whose locals numba keeps in registers; split into
+# calls it would pass a dozen arrays per item (tests/test_room_sizes.py, KERNELS)
 @njit(cache=True)
 def detect(node_x, bnodes, node_block, node_bwd, node_fwd, edge_nodes, edge_block, edge_len0,
            block_rigid, node_home, ci, cp, cs, cm, cside, cfo, n, skin, pen_max,

@@ -32,6 +32,8 @@ from dfem.mechanics.kernels.coulomb import (
 )
 
 
+# over 80 lines on purpose: one pass whose locals numba keeps in registers; split into
+# calls it would pass a dozen arrays per item (tests/test_room_sizes.py, KERNELS)
 @njit(cache=True, error_model="numpy")
 def softening_update(un, dus, tau, dmg, upn, dmg_n, kn, ks, coh, tanphi, ten, tanr, g1, g2):
     """One step of the linear softening law at one BONDED contact point.

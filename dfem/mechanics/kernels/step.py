@@ -114,6 +114,8 @@ PAR_ZONE_BLOCK = 2048
 PAR_NODE_BLOCK = 2048
 
 
+# over 80 lines on purpose: one pass whose locals numba keeps in registers; split into
+# calls it would pass a dozen arrays per item (tests/test_room_sizes.py, KERNELS)
 @njit(cache=True, parallel=True, error_model="numpy")
 def zones_and_nodes_par(zones, nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, acc,
                         last=True):

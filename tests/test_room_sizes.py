@@ -1,0 +1,82 @@
+"""Rooms of human size: no module of dfem over MAX_MODULE lines, no function over
+MAX_FUNCTION lines (nested functions count in their parent), except the compiled kernels
+listed below with the reason a split would cost."""
+
+import ast
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+PKG = ROOT / "dfem"
+MAX_MODULE = 600
+MAX_FUNCTION = 80
+
+#: compiled kernels allowed longer, with the reason: each is one loop over contacts, nodes
+#: or bodies whose locals numba keeps in registers; split into calls it would pass a dozen
+#: arrays per call per item (a call that inlining does not always remove in a prange body)
+KERNELS = {
+    "mechanics/kernels/contacts.py:contact_one_from":
+        "the per-contact update: geometry, law and force of one contact in one pass",
+    "mechanics/kernels/detection.py:detect":
+        "the broad phase: one sweep over boundary nodes with its candidate table in locals",
+    "mechanics/kernels/softening.py:softening_update":
+        "the softening law of one contact point: a scalar function numba inlines whole",
+    "mechanics/kernels/step.py:zones_and_nodes_par":
+        "the parallel zone and node pass: one prange region (a split costs a second region)",
+    "mechanics/kernels/bodies.py:bodies_update":
+        "the rigid-body update: reduce, integrate, place slaves in one loop over bodies",
+}
+
+#: not yet split (the next ones to split): none may grow, none may be added
+NOT_YET = {
+    "geometry/voronoi.py:tessellate": 119,
+    "io/meshfiles.py:_from_msh_groups": 81,
+    "labtests/base.py:run_lab": 110,
+    "labtests/biaxial.py:build": 186,
+    "labtests/ucs.py:build": 94,
+    "mechanics/assemble.py:finalize": 118,
+    "mechanics/contact/geometry.py:interface_sides": 86,
+    "mechanics/contact/state.py:build": 124,
+    "meshing/zoning.py:mesh_tessellation": 116,
+    "meshing/zoning.py:split_blocks": 126,
+    "studies/calibrate.py:calibrate": 87,
+    "studies/paper.py:run_paper": 151,
+}
+
+
+def _functions():
+    for p in sorted(PKG.rglob("*.py")):
+        rel = p.relative_to(PKG).as_posix()
+        tree = ast.parse(p.read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+                yield f"{rel}:{node.name}", node.end_lineno - node.lineno + 1
+
+
+def test_no_module_over_the_limit():
+    long = {p.relative_to(PKG).as_posix(): n for p in PKG.rglob("*.py")
+            if (n := len(p.read_text().splitlines())) > MAX_MODULE}
+    assert long == {}
+
+
+def test_no_function_over_the_limit():
+    long = {}
+    for name, n in _functions():
+        if n > MAX_FUNCTION and name not in KERNELS:
+            long[name] = max(long.get(name, 0), n)
+    grown = {k: n for k, n in long.items() if n > NOT_YET.get(k, MAX_FUNCTION)}
+    assert grown == {}, f"functions over {MAX_FUNCTION} lines: {grown}"
+    # the list of those not yet split shrinks as they are split
+    assert set(NOT_YET) <= set(long), f"split now, drop from NOT_YET: {set(NOT_YET) - set(long)}"
+
+
+def test_the_kernel_exceptions_exist_and_are_long():
+    found = dict(_functions())
+    for name in KERNELS:
+        assert found.get(name, 0) > MAX_FUNCTION, name
+
+
+def test_the_check_can_fail(tmp_path):
+    """A planted 81-line function is seen (the ast measure counts its lines)."""
+    src = "def f():\n" + "    x = 1\n" * 80
+    node = ast.parse(src).body[0]
+    assert node.end_lineno - node.lineno + 1 == 81 > MAX_FUNCTION
