@@ -40,6 +40,7 @@ peers: $(STAMP) $(PEER_VENV)/bin/python
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
+	$(BIN)/lint-imports
 
 meshes: $(STAMP)
 	$(BIN)/dfem meshes

@@ -41,8 +41,7 @@ SERIES_30 = [
 
 
 def measure(scene_path: str, normal_stress: float, sets: list[str], to: float) -> dict:
-    from dfem.run import build_test, run_test
-    from dfem.scene import load_scene
+    from dfem import build_test, load_scene, run_test
 
     sc = load_scene(scene_path, ["output.vtu_every=0", "solver.threads=1"] + SERIES_30
                     + [f"test.normal_stress={normal_stress}",

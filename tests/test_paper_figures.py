@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from dfem.errors import DfemInputError
-from dfem.labtests.paper import run_paper
-from dfem.labtests.paper_figures import figures, lajtai, strength
 from dfem.scene import load_scene
+from dfem.studies.paper import run_paper
+from dfem.studies.paper_figures import figures, lajtai, strength
 
 S = {"c": 1.2e6, "phi": 37.0, "T": 1.1e6, "c_j": 0.1e6, "phi_j": 30.0}
 

@@ -73,7 +73,7 @@ def test_dfem_side_runs_and_balances_its_energy():
 def test_peer_start_gives_the_peers_first_half_step():
     """Kratos' central differences: v(dt/2) = dt/2 a(0); dfem started from peer_start
     reaches the same after one step (at rest only the load accelerates)."""
-    from dfem.solver import Solver
+    from dfem.mechanics.solver import Solver
 
     m = bar.bar_mesh(200)
     model = dfem_side.build_model(m)

@@ -17,9 +17,9 @@ from bar import DENSITY, POISSON, YOUNG
 
 
 def build_model(mesh: dict):
-    from dfem.blockmesh import BlockMesh
-    from dfem.builder import ModelBuilder
-    from dfem.materials import ElasticMaterial
+    from dfem.mechanics.builder import ModelBuilder
+    from dfem.mechanics.materials import ElasticMaterial
+    from dfem.meshing.blockmesh import BlockMesh
 
     b = ModelBuilder()
     b.add_blocks(BlockMesh.from_blocks([(mesh["x"], mesh["tris"])]),
@@ -35,7 +35,7 @@ def build_model(mesh: dict):
 
 def time_step(model) -> float:
     """dfem's own undamped step [s] for the model (used by both codes)."""
-    from dfem.solver import Solver
+    from dfem.mechanics.solver import Solver
 
     return Solver(model, damping="none").dt
 
@@ -63,8 +63,8 @@ def run(model, dt: float, steps: int, warm: int, repeat: int, threads: int,
     ``warm + repeat x steps`` steps (the peer's count), displacements, velocities (at
     t - dt/2, as the leapfrog keeps them), time, dfem's energy balance and whether the
     parallel kernels ran."""
-    import dfem.solver as solver_mod
-    from dfem.solver import Solver
+    import dfem.mechanics.solver as solver_mod
+    from dfem.mechanics.solver import Solver
 
     numba.set_num_threads(threads)
     old = solver_mod.PARALLEL_MIN_ZONES
@@ -94,7 +94,7 @@ def run(model, dt: float, steps: int, warm: int, repeat: int, threads: int,
 
 def zone_pass(model, steps: int, repeat: int) -> float:
     """Best wall [s] of ``steps`` calls of the serial zone pass on the reference state."""
-    from dfem.kernels import zones as kz
+    from dfem.mechanics.kernels import zones as kz
 
     numba.set_num_threads(1)
     zin, zout = kz.zone_soa_arrays(model.zone_dndx, model.zone_area, model.zone_lam,

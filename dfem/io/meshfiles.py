@@ -20,10 +20,10 @@ from pathlib import Path
 
 import numpy as np
 
-from dfem.blockmesh import BlockMesh, boundary_loop
 from dfem.errors import DfemInputError
 from dfem.geometry.tessellation import BOUNDARY, JOINT
-from dfem.io.results import atomic_target
+from dfem.io.results import atomic_target, write_json
+from dfem.meshing.blockmesh import BlockMesh, boundary_loop
 
 
 def to_meshio(mesh: BlockMesh):
@@ -78,7 +78,7 @@ def write_msh(mesh: BlockMesh, path: str | Path) -> None:
     nodes and dZ_min are not stored: :func:`read_blockmesh` recovers them from the
     coincident node copies, exactly.
     """
-    from dfem.mesh import gmsh_session
+    from dfem.meshing.zoning import gmsh_session
 
     gmsh = gmsh_session()
     try:
@@ -118,6 +118,22 @@ def write_msh(mesh: BlockMesh, path: str | Path) -> None:
         _atomic_write(Path(path), gmsh.write)
     finally:
         gmsh.finalize()
+
+
+def write_mesh_outputs(meshed, outdir: str | Path, *, picture: bool = True) -> dict:
+    """``mesh.msh``, ``mesh.vtu``, ``summary.json`` and ``tessellation.png`` into ``outdir``."""
+    from dfem.io.plot import plot_tessellation
+
+    out = Path(outdir)
+    out.mkdir(parents=True, exist_ok=True)
+    write_msh(meshed.mesh, out / "mesh.msh")
+    write_vtu(meshed.mesh, out / "mesh.vtu")
+    summary = meshed.summary()
+    write_json(out / "summary.json", summary)
+    if picture:
+        with atomic_target(out / "tessellation.png") as tmp:
+            plot_tessellation(meshed.tessellation, meshed.mesh, tmp, title=meshed.scene.title)
+    return summary
 
 
 def write_vtu(mesh: BlockMesh, path: str | Path) -> None:
@@ -163,7 +179,7 @@ def _blocks_from_triangles(x, tri, zb):
 def _from_msh_groups(m) -> BlockMesh:
     from scipy.spatial import cKDTree
 
-    from dfem.mesh import segment_dzmin
+    from dfem.meshing.zoning import segment_dzmin
 
     names = {(int(v[0]), int(v[1])): k for k, v in m.field_data.items()}
     phys = m.cell_data["gmsh:physical"]
@@ -321,15 +337,18 @@ def read_gmsh_blocks(path: str | Path) -> BlockMesh:
     """Read a user's own gmsh mesh: each physical surface group is one block.
 
     Physical curves whose name starts with ``joint`` mark joint interfaces; other interfaces
-    between blocks are flaws. Specimen-boundary segments take the tag of the physical curve
-    they lie on (``bnd_edge``), -1 when none. Raises DfemInputError for a file that cannot be
-    read, has no triangles, no physical surfaces, degenerate triangles, inverted triangles
-    (orientation opposite to the rest of their block: a folded mesh), or blocks that overlap.
+    between blocks are flaws. The joint index of a joint interface (``iface_joint``) is the
+    physical tag of its curve: give its material and aperture to ``Contacts.build`` as
+    ``joints={tag: JointSpec(material, aperture)}``. Specimen-boundary segments take the tag
+    of the physical curve they lie on (``bnd_edge``), -1 when none. Raises DfemInputError
+    for a file that cannot be read, has no triangles, no physical surfaces, degenerate
+    triangles, inverted triangles (orientation opposite to the rest of their block: a folded
+    mesh), or blocks that overlap.
     A block meshed clockwise throughout (a surface with its normal along -z) is re-oriented.
     """
     import meshio
 
-    from dfem.mesh import split_blocks
+    from dfem.meshing.zoning import split_blocks
 
     try:
         m = meshio.read(str(path))
