@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from dfem.errors import DfemInputError
-from dfem.scene import Scene, apply_overrides
+from dfem.scene import Scene, apply_overrides, scene_from_dict
 from dfem.studies.sweep import run_tasks, task
 
 
@@ -34,6 +34,29 @@ def _get(scene: Scene, key: str) -> float:
     if not isinstance(node, int | float) or isinstance(node, bool):
         raise DfemInputError("--param", key, f"must name a numeric scene key (it is {node!r})")
     return float(node)
+
+
+def _valid(scene: Scene, param: str, value: float) -> bool:
+    """Whether the scene with ``param`` = ``value`` passes validation."""
+    try:
+        scene_from_dict(apply_overrides(scene.model_dump(mode="python"), {param: value}))
+    except DfemInputError:
+        return False
+    return True
+
+
+def _lowest_valid(scene: Scene, param: str, value: float, valid: float) -> float:
+    """``value`` if the scene allows it, else the lowest value in (value, valid] that it
+    allows (to 1e-4 relative; ``valid`` must be allowed). A scene can bound the parameter
+    from below through another key: the linear softening law needs T <= c / tan(phi), so a
+    cohesion below T tan(phi) is an input error and is not tried."""
+    if _valid(scene, param, value):
+        return value
+    bad, good = value, valid
+    while good - bad > 1e-4 * good:
+        mid = 0.5 * (bad + good)
+        bad, good = (bad, mid) if _valid(scene, param, mid) else (mid, good)
+    return good
 
 
 def calibrate(
@@ -70,12 +93,15 @@ def calibrate(
             evals.append((float(v), float(r["ucs"])))
         return [r["ucs"] for r in res]
 
-    lo, hi = 0.5 * p0, 1.5 * p0
+    lo, hi = _lowest_valid(scene, param, 0.5 * p0, p0), 1.5 * p0
     f_lo, f_hi = (u - target_ucs for u in run([lo, hi]))
     grow = 0
     while f_lo > 0 and grow < 4:  # target below the bracket
+        lower = _lowest_valid(scene, param, 0.5 * lo, lo)
+        if lower >= lo:  # the scene allows no lower value (e.g. a softening law's apex)
+            break
         hi, f_hi = lo, f_lo
-        lo = 0.5 * lo
+        lo = lower
         f_lo = run([lo])[0] - target_ucs
         grow += 1
     while f_hi < 0 and grow < 4:
