@@ -1,7 +1,7 @@
 """Cost of ``solver.contact_integration = "consistent"`` against "lumped": the contact
 kernel alone and a whole direct shear cycle, measured interleaved in one run.
 
-Run: ``.venv/bin/python benchmarks/contact_integration.py`` (about a minute; not part of
+Run: ``.venv/bin/python benchmarks/studies/contact_integration.py`` (about a minute; not part of
 ``make bench``). One thread. Writes ``benchmarks/results/contact_integration.json``.
 
 1. ``kernel``: :func:`dfem.kernels.contacts.contact_step` on the bonded Voronoi assembly of
@@ -23,7 +23,7 @@ from pathlib import Path
 import numba
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 OUT = ROOT / "benchmarks" / "results" / "contact_integration.json"
 ROUNDS = 5
@@ -93,7 +93,7 @@ def direct_shear() -> dict:
 
 def main() -> dict:
     numba.set_num_threads(1)
-    res = {"command": "python benchmarks/contact_integration.py",
+    res = {"command": "python benchmarks/studies/contact_integration.py",
            "date": time.strftime("%Y-%m-%d %H:%M"), "platform": platform.platform(),
            "kernel": kernel(), "direct_shear": direct_shear()}
     OUT.write_text(json.dumps(res, indent=1) + "\n")

@@ -6,7 +6,7 @@ specimen with k = 1 (flaws and joint at 30 degrees), 2.4 MPa, `test.normal_loadi
 contact law, the sums of normal and shear force (sigma_n and |tau| times their tributary
 lengths) over the contacts that join the two halves.
 
-    python benchmarks/traction_k1_forces.py
+    python benchmarks/studies/traction_k1_forces.py
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
 import dfem.contact  # noqa: E402,F401  (before the kernels: a circular import otherwise)

@@ -10,7 +10,7 @@ the largest |platen stress - target| after the first 20 history rows, P against 
 Two runs side by side (both cores), about 2 minutes; JSON in
 benchmarks/results/servo_lag.json.
 
-    python benchmarks/servo_lag.py
+    python benchmarks/studies/servo_lag.py
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 OUT = ROOT / "benchmarks" / "results" / "servo_lag.json"
 BASE = ["output.vtu_every=0", "joints.0.persistence=0.5"]
 CASES = [("lag", n, ["test.normal_stress=0.3e6"]) for n in (0, 30, 40, 100, 300)] + \

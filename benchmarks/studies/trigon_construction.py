@@ -6,7 +6,7 @@
 * option (c) before its perturbation: gmsh's own triangles (with the seeded size field) on
   the five outlines of tests/test_trigon.py, L = 4, 7, 10 mm, seeds 1-3.
 
-    .venv/bin/python benchmarks/trigon_construction.py
+    .venv/bin/python benchmarks/studies/trigon_construction.py
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import shapely
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
 from dfem.geometry import disc, polygon, rectangle, tessellate  # noqa: E402

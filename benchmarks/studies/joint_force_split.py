@@ -12,7 +12,7 @@ level joint) and the group's share of the vertical force. Groups: the left end (
 within ``--end`` of the upper half's left end), the right end (within ``--end`` of the
 specimen's right side), the middle; and the joint material against every other one.
 
-    python benchmarks/joint_force_split.py [--every 10] [--end 0.006] [--set KEY=VALUE ...]
+    python benchmarks/studies/joint_force_split.py [--every 10] [--end 0.006] [--set KEY=VALUE ...]
 
 The kernel before the fix is reproduced with ``git checkout 9382b61 --
 dfem/kernels/contacts.py dfem/contact/state.py dfem/io/checkpoint.py`` (and the numba
@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
 import dfem.contact  # noqa: E402,F401  (before the kernels: a circular import otherwise)

@@ -9,7 +9,7 @@ target block) at the same scaled strain (axial strain / f), as the largest relat
 difference up to a few scaled strains. The laws are homogeneous in (c, T, sigma), so the
 two should agree until geometry (a fixed length) or inertia tells them apart.
 
-    python benchmarks/ucs_scaled_contacts.py
+    python benchmarks/studies/ucs_scaled_contacts.py
 
 Two runs side by side, single-threaded, each to the template's stop rule (about 4 minutes
 on the 2-core machine). The peak is read every 500 steps, so it can fall a little below
@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
 C, T = 1.2e6, 1.1e6
