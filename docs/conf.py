@@ -78,7 +78,7 @@ html_static_path: list[str] = []
 
 
 def _public_names() -> list[str]:
-    return [n for n in getattr(dfem, "__all__", []) if n != "__version__"]
+    return [n for n in dfem.__all__ if n != "__version__"]
 
 
 def write_api_page() -> None:
