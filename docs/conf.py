@@ -48,7 +48,6 @@ myst_enable_extensions = ["dollarmath"]
 
 # API reference
 autosummary_generate = True
-autodoc_default_options = {"members": False}
 autodoc_typehints = "none"  # numpydoc's Parameters section carries the types and units
 numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False
