@@ -27,6 +27,7 @@ bench: $(STAMP)
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
+	$(BIN)/lint-imports
 
 # The documentation site into docs/_build/html; any warning fails the build.
 docs: $(STAMP)
