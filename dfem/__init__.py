@@ -62,7 +62,7 @@ _LAZY = {
     "read_gmsh_blocks": ("dfem.io.meshfiles", "read_gmsh_blocks"),
     # mechanics
     "ElasticMaterial": ("dfem.mechanics.materials", "ElasticMaterial"),
-    "ModelBuilder": ("dfem.mechanics.model", "ModelBuilder"),
+    "ModelBuilder": ("dfem.mechanics.builder", "ModelBuilder"),
     "Model": ("dfem.mechanics.model", "Model"),
     "State": ("dfem.mechanics.model", "State"),
     "ContactLaw": ("dfem.mechanics.contact", "ContactLaw"),
