@@ -2,10 +2,19 @@
 
 
 class DfemInputError(ValueError):
-    """Invalid user input. The message names the key (or object), the value and what is allowed.
+    """Invalid user input: the message names the key, the value and what is allowed.
 
-    It is a ``ValueError`` so API users can catch either; the command line turns it into one
-    ``error:`` line on stderr and exit status 2.
+    It is a ``ValueError``, so API users can catch either; the command line turns it into
+    one ``error:`` line on stderr and exit status 2.
+
+    Parameters
+    ----------
+    key : str
+        The scene key, option or object that is wrong (e.g. ``"mesh.zone_size"``).
+    value : object
+        The value given.
+    allowed : str
+        What is allowed instead, in words.
     """
 
     def __init__(self, key: str, value, allowed: str):

@@ -47,15 +47,24 @@ class LazyFrames(Sequence):
 
 @dataclass
 class Run:
-    """A finished (or partly finished) run.
+    """A finished (or partly finished) run folder, read by :func:`dfem.load_run`.
 
     Attributes
     ----------
     folder : Path
-    result : dict from ``result.json`` ({} if absent).
-    history : dict name -> 1D numpy array from ``history.csv`` ({} if absent).
-    frames, contact_frames : LazyFrames of the zones / contacts parts of ``run.pvd``.
-    times : list of frame times [s].
+        The run folder.
+    result : dict
+        The content of ``result.json`` ({} if absent).
+    history : dict of str to ndarray
+        The columns of ``history.csv`` by name, one value per history row, in SI units
+        ([Pa], [m], [s]; docs/labtests.md lists each test's columns); {} if absent.
+    frames : LazyFrames
+        The zones' VTU frames: ``frames[i]`` is ``(time [s], pyvista.UnstructuredGrid)``,
+        read on first use.
+    contact_frames : LazyFrames
+        The contacts' VTU frames, the same way.
+    times : list of float
+        The frame times [s].
     """
 
     folder: Path
@@ -67,7 +76,27 @@ class Run:
 
 
 def load_run(folder: str | Path, *, pvd: str = "run.pvd") -> Run:
-    """Read ``result.json``, ``history.csv`` and the frame list of ``run.pvd``."""
+    """Read a run folder: its result, history and the list of its VTU frames.
+
+    Parameters
+    ----------
+    folder : str or Path
+        The run folder ``dfem run -o`` (or :func:`dfem.run_scene`) wrote.
+    pvd : str
+        The frame list's file name in ``folder``.
+
+    Returns
+    -------
+    Run
+        ``result`` (``result.json``), ``history`` (``history.csv`` as arrays), ``frames`` and
+        ``contact_frames`` (``(time [s], pyvista.UnstructuredGrid)``, each read from disk on
+        first use) and the frame ``times`` [s]. Missing files give empty fields.
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``folder`` is not a directory.
+    """
     folder = Path(folder)
     if not folder.is_dir():
         raise FileNotFoundError(f"no run folder {folder}")

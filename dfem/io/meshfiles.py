@@ -334,17 +334,32 @@ def _check_orientation_and_overlap(path, x, tri, tag, area2) -> None:
 
 
 def read_gmsh_blocks(path: str | Path) -> BlockMesh:
-    """Read a user's own gmsh mesh: each physical surface group is one block.
+    """Read one's own gmsh mesh as blocks: each physical surface group is one block.
 
-    Physical curves whose name starts with ``joint`` mark joint interfaces; other interfaces
-    between blocks are flaws. The joint index of a joint interface (``iface_joint``) is the
-    physical tag of its curve: give its material and aperture to ``Contacts.build`` as
-    ``joints={tag: JointSpec(material, aperture)}``. Specimen-boundary segments take the tag
-    of the physical curve they lie on (``bnd_edge``), -1 when none. Raises DfemInputError
-    for a file that cannot be read, has no triangles, no physical surfaces, degenerate
-    triangles, inverted triangles (orientation opposite to the rest of their block: a folded
-    mesh), or blocks that overlap.
-    A block meshed clockwise throughout (a surface with its normal along -z) is re-oriented.
+    Physical curves whose name starts with ``joint`` mark joint interfaces; the other
+    interfaces between blocks are flaws. The joint index of a joint interface
+    (``iface_joint``) is the physical tag of its curve: give its material and aperture to
+    :meth:`dfem.Contacts.build` as ``joints={tag: JointSpec(material, aperture)}``.
+    Specimen-boundary segments take the tag of the physical curve they lie on
+    (``bnd_edge``), -1 when none. A block meshed clockwise throughout (a surface with its
+    normal along -z) is re-oriented.
+
+    Parameters
+    ----------
+    path : str or Path
+        A gmsh ``.msh`` file of triangles, coordinates in [m].
+
+    Returns
+    -------
+    BlockMesh
+        The blocks, their zones and interfaces, for :meth:`dfem.ModelBuilder.add_blocks`.
+
+    Raises
+    ------
+    DfemInputError
+        For a file that cannot be read, has no triangles, no physical surfaces, degenerate
+        triangles, inverted triangles (orientation opposite to the rest of their block: a
+        folded mesh), or blocks that overlap.
     """
     import meshio
 

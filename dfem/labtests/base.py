@@ -62,7 +62,51 @@ def rect(x0, y0, x1, y1) -> np.ndarray:
 
 @dataclass
 class LabTest:
-    """A ready-to-run laboratory test."""
+    """A ready-to-run laboratory test, built by a template (:func:`dfem.build_test`).
+
+    Run it with :func:`dfem.run_test`.
+
+    Attributes
+    ----------
+    scene : Scene
+        The scene it was built from.
+    meshed : MeshedScene
+        The specimen's blocks and zones.
+    model : Model
+        The model: the specimen and the test's rigid platens, walls or box.
+    solver : Solver
+        Its solver.
+    contacts : Contacts
+        Its contacts.
+    state : State
+        The current state (advanced by :func:`dfem.run_test`).
+    measure : callable
+        ``measure(state) -> dict``: one history row (the ``columns``).
+    stop : callable
+        ``stop(rows) -> bool``: the stop rule, checked after every history row.
+    result : callable
+        ``result(rows) -> dict``: the test's results (peak [Pa], displacements [m], ...).
+    columns : list of str
+        The history columns.
+    max_steps : int
+        Steps after which the run stops whatever the stop rule says.
+    loading_velocity : float
+        [m/s] of the loading platen or box.
+    info : dict
+        Build facts (warnings, timings [s], the mass scaling).
+    setup_time_s : float
+        [s] of the build.
+    prepare : callable or None
+        ``prepare(state)``, run before loading starts (e.g. consolidation); returns the
+        texts of warnings to record (or None).
+    control : callable or None
+        ``control(state)``, run before every loading chunk, also after a resume (e.g. the
+        constant normal stiffness servo target, which follows the dilation).
+    rows : list of dict
+        The history rows, after the run.
+    stage : dict
+        The template's own stage variables (JSON-able; saved in checkpoints).
+    """
 
     scene: Scene
     meshed: MeshedScene

@@ -94,6 +94,25 @@ def _side_segments(b, W: float, H: float, side: str) -> np.ndarray:
 
 
 def build(scene: Scene) -> LabTest:
+    """Build the biaxial (confined compression) test of a scene, ready to run.
+
+    Parameters
+    ----------
+    scene : Scene
+        A validated scene with ``test.kind = "biaxial"`` and a rectangular specimen.
+
+    Returns
+    -------
+    LabTest
+        The meshed model, solver, contacts and state, with the template's measure and stop
+        rules; run it with :func:`dfem.run_test`.
+
+    Raises
+    ------
+    DfemInputError
+        For a scene this template cannot run (wrong ``test.kind``, a specimen shape it does
+        not take, inconsistent test keys).
+    """
     sp, t = scene.specimen, scene.test
     if sp.shape != "rectangle":
         raise DfemInputError("specimen.shape", sp.shape, 'the biaxial test needs a "rectangle"')

@@ -60,6 +60,25 @@ def jam_warning(P, strain, cracked, ip: int, D: float, thick: float) -> str | No
 
 
 def build(scene: Scene) -> LabTest:
+    """Build the Brazilian disc test of a scene, ready to run.
+
+    Parameters
+    ----------
+    scene : Scene
+        A validated scene with ``test.kind = "brazilian"`` and ``specimen.shape = "disc"``.
+
+    Returns
+    -------
+    LabTest
+        The meshed model, solver, contacts and state, with the template's measure and stop
+        rules; run it with :func:`dfem.run_test`.
+
+    Raises
+    ------
+    DfemInputError
+        For a scene this template cannot run (wrong ``test.kind``, a specimen shape it does
+        not take, inconsistent test keys).
+    """
     sp = scene.specimen
     if sp.shape != "disc":
         raise DfemInputError("specimen.shape", sp.shape, 'the Brazilian test needs a "disc"')

@@ -76,6 +76,25 @@ def max_shear_displacement(scene) -> float:
 
 
 def build(scene: Scene) -> LabTest:
+    """Build the direct shear test in its shear box of a scene, ready to run.
+
+    Parameters
+    ----------
+    scene : Scene
+        A validated scene with ``test.kind = "direct_shear"`` and a rectangular specimen.
+
+    Returns
+    -------
+    LabTest
+        The meshed model, solver, contacts and state, with the template's measure and stop
+        rules; run it with :func:`dfem.run_test`.
+
+    Raises
+    ------
+    DfemInputError
+        For a scene this template cannot run (wrong ``test.kind``, a specimen shape it does
+        not take, inconsistent test keys).
+    """
     sp, t = scene.specimen, scene.test
     if sp.shape != "rectangle":
         raise DfemInputError(

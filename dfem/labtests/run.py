@@ -29,7 +29,25 @@ def templates() -> dict:
 
 
 def build_test(scene: Scene):
-    """The ready-to-run :class:`dfem.labtests.base.LabTest` of a scene."""
+    """Build the laboratory test a scene asks for (``test.kind``), ready to run.
+
+    Parameters
+    ----------
+    scene : Scene
+        A validated scene; ``test.kind`` picks the template (``dfem.ucs``,
+        ``dfem.direct_shear``, ``dfem.brazilian`` or ``dfem.biaxial``).
+
+    Returns
+    -------
+    LabTest
+        The built test, with ``info["warnings"]`` listing slow or inaccurate parameter
+        choices; run it with :func:`dfem.run_test`.
+
+    Raises
+    ------
+    DfemInputError
+        For a ``test.kind`` with no template, or a scene the template cannot run.
+    """
     kind = scene.test.kind
     t = templates()
     if kind not in t:
@@ -52,14 +70,38 @@ def run_scene(
     checkpoint_every: int = 0,
     resume: bool = False,
 ) -> dict:
-    """Build and run the scene's test; write the run folder when ``outdir`` is given.
+    """Build and run a scene's laboratory test; write its run folder.
 
-    ``checkpoint_every`` = N > 0 writes checkpoints into ``outdir/checkpoints`` every N
-    steps; ``resume`` continues from the latest one (see :func:`run_test`).
+    ``build_test`` and ``run_test`` together: what ``dfem run`` does.
 
-    Returns the result dictionary (the content of ``result.json``). Raises
-    :class:`~dfem.errors.DfemInputError` for bad input before anything is written, and the
-    solver's ``InstabilityError`` when the run goes unstable (outputs so far are kept).
+    Parameters
+    ----------
+    scene : Scene
+        The scene to run.
+    outdir : str, Path or None
+        The run folder (created): ``result.json``, ``history.csv``, ``run.pvd`` with its VTU
+        frames, and the pictures. None: nothing is written.
+    progress : bool or None
+        Show a progress bar; None: only on a terminal.
+    pictures : bool
+        Render the end-of-run pictures (crack map, stress, displacement) into ``outdir``.
+    checkpoint_every : int
+        Write a checkpoint into ``outdir/checkpoints`` every this many steps; 0: none.
+    resume : bool
+        Continue from the latest checkpoint in ``outdir`` instead of starting over.
+
+    Returns
+    -------
+    dict
+        The result, the content of ``result.json``: the test's peak and residual values
+        [Pa, m], cycles, wall time [s], crack counts (docs/scene-format.md lists the keys).
+
+    Raises
+    ------
+    DfemInputError
+        For bad input, before anything is written.
+    InstabilityError
+        When the run goes unstable (the outputs so far are kept).
     """
     ckpt = load_resume(outdir) if resume else None  # input errors before the (long) build
     return run_test(build_test(scene), outdir, progress=progress, pictures=pictures,
@@ -91,9 +133,29 @@ def run_test(
     lab, outdir: str | Path | None = None, *, progress: bool | None = None, pictures: bool = True,
     checkpoint_every: int = 0, resume=False,
 ) -> dict:
-    """Run a built LabTest (see :func:`build_test`); write the run folder into ``outdir``.
+    """Run a built laboratory test (see :func:`dfem.build_test`) to its stop rule.
 
-    ``resume``: True (the latest checkpoint of ``outdir``) or a loaded ``(header, arrays)``.
+    Parameters
+    ----------
+    lab : LabTest
+        The built test; its state advances in place.
+    outdir : str, Path or None
+        The run folder (created): ``result.json``, ``history.csv``, ``run.pvd`` with its VTU
+        frames, and the pictures. None: nothing is written.
+    progress : bool or None
+        Show a progress bar; None: only on a terminal.
+    pictures : bool
+        Render the end-of-run pictures into ``outdir``.
+    checkpoint_every : int
+        Write a checkpoint into ``outdir/checkpoints`` every this many steps; 0: none.
+    resume : bool or tuple
+        True: continue from the latest checkpoint in ``outdir``; or a loaded checkpoint
+        ``(header, arrays)``; False: start from the built state.
+
+    Returns
+    -------
+    dict
+        The result, the content of ``result.json`` (see :func:`dfem.run_scene`).
     """
     from dfem.labtests.base import run_lab
 

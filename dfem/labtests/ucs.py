@@ -41,6 +41,25 @@ MAX_AXIAL_STRAIN = 0.10
 
 
 def build(scene: Scene) -> LabTest:
+    """Build the unconfined compression test (UCS) of a scene, ready to run.
+
+    Parameters
+    ----------
+    scene : Scene
+        A validated scene with ``test.kind = "ucs"`` and a rectangular specimen.
+
+    Returns
+    -------
+    LabTest
+        The meshed model, solver, contacts and state, with the template's measure and stop
+        rules; run it with :func:`dfem.run_test`.
+
+    Raises
+    ------
+    DfemInputError
+        For a scene this template cannot run (wrong ``test.kind``, a specimen shape it does
+        not take, inconsistent test keys).
+    """
     sp = scene.specimen
     if sp.shape != "rectangle":
         raise DfemInputError("specimen.shape", sp.shape, 'the UCS test needs a "rectangle"')

@@ -50,7 +50,29 @@ SERVO_INTEGRAL_FACTOR = 8.0
 
 
 class ModelBuilder:
-    """Collects blocks, bodies, boundary conditions and ties; :meth:`finalize` -> Model."""
+    """Build a model by hand: deformable and rigid blocks, loads, supports, ties.
+
+    Add deformable blocks (:meth:`add_blocks`, from a :class:`dfem.BlockMesh`) and rigid
+    ones (:meth:`add_rigid`); fix or drive nodes (:meth:`fix`, :meth:`set_velocity`) and
+    bodies (:meth:`fix_body`, :meth:`set_body_velocity`, :meth:`servo_body`); load them
+    (:meth:`apply_force`, :meth:`apply_traction`, :meth:`apply_pressure`,
+    :meth:`set_gravity`); then :meth:`finalize` gives the :class:`dfem.Model`. Nodes are
+    chosen by index arrays or by a predicate of the reference position,
+    ``nodes_where(lambda x, y: y < 1e-9)``. Units are SI, per unit thickness (plane
+    strain): forces [N/m], masses [kg/m].
+
+    The contacts between blocks are not part of the model: build them with
+    :meth:`dfem.Contacts.build` on the finalized model.
+
+    Examples
+    --------
+    >>> import dfem
+    >>> b = dfem.ModelBuilder()
+    >>> base = b.add_rigid([(0, 0), (1, 0), (1, 0.1), (0, 0.1)], density=2600.0)
+    >>> b.fix_body(base)
+    >>> b.set_gravity((0.0, -9.81))
+    >>> model = b.finalize()
+    """
 
     def __init__(self):
         self._meshes = []  # (blockmesh, per-block materials, node offset)

@@ -26,32 +26,77 @@ def _ro(a):
 
 @dataclass(frozen=True)
 class Model:
-    """Static model data; never mutated by the solver (arrays are read-only).
+    """Static model data, made by :meth:`dfem.ModelBuilder.finalize`.
 
-    Attributes (n nodes = deformable ``n_def`` then slaved; m zones; nb blocks; nr bodies)
+    Never mutated by the solver (the arrays are read-only). Sizes: n nodes (the ``n_def``
+    deformable ones first, then the rigid bodies' slaved ones), m zones, nb blocks, nr rigid
+    bodies. Units per unit thickness (plane strain).
+
+    Attributes
     ----------
-    node_x0 : (n, 2) [m] reference positions.
-    node_mass : (n_def,) [kg/m] lumped (physical) masses of deformable nodes.
-    node_k : (n_def,) [N/m/m] Gershgorin stiffness bound of the zones per node.
-    node_mode : (n_def, 2) int8, 0 free, 1 prescribed velocity (fixed: velocity 0).
-    node_vpres : (n_def, 2) [m/s] prescribed velocities.
-    node_fe : (n, 2) [N/m] static external forces (point loads, dead tractions, gravity).
-    zone_nodes : (m, 3) int, zone_dndx : (m, 6) [1/m], zone_area : (m,) [m^2],
-    zone_lam, zone_mu : (m,) [Pa] plane Lame constants, zone_density : (m,) [kg/m^3],
-    zone_young : (m,) [Pa].
-    node_zone_ptr, node_zone_idx : CSR of (3 * zone + local corner) per deformable node.
-    block_node_start, block_zone_start : (nb + 1,) ranges; block_body : (nb,) rigid body
-        id or -1; block_loops : list of CCW node-index loops.
-    body_q0 : (nr, 3) [m, m, rad] centroid and angle; body_mass [kg/m]; body_inertia
-        [kg m]; body_mode (nr, 3) int8 0 free / 1 velocity / 2 servo; body_vpres (nr, 3);
-        body_fe (nr, 3) [N/m, N/m, N] static loads; body_node_ptr (nr + 1,) slaved node
-        ranges (offset by n_def); slave_r (ns, 2) [m] offsets from the centroid at
-        theta = 0; body_servo : tuple of ServoSpec or None per body.
-    spring_a, spring_b, spring_k, spring_rest, spring_anchor : linear ties (see
-        :func:`dfem.mechanics.kernels.interactions.spring_forces`).
-    seg_nodes (s, 2), seg_pressure (s,) [Pa] : follower pressures.
-    bnd_nodes (k, 2), bnd_edge (k,) : specimen boundary segments of the BlockMeshes.
-    gravity : (2,) [m/s^2].
+    node_x0 : ndarray, shape (n, 2)
+        [m] reference positions.
+    node_mass : ndarray, shape (n_def,)
+        [kg/m] lumped (physical) masses of the deformable nodes.
+    node_k : ndarray, shape (n_def,)
+        [N/m/m] Gershgorin stiffness bound of the zones per node.
+    node_mode : ndarray of int8, shape (n_def, 2)
+        0 free, 1 prescribed velocity (fixed: velocity 0), per DOF.
+    node_vpres : ndarray, shape (n_def, 2)
+        [m/s] prescribed velocities.
+    node_fe : ndarray, shape (n, 2)
+        [N/m] static external forces (point loads, dead tractions, gravity).
+    zone_nodes : ndarray of int, shape (m, 3)
+        The zones' corner nodes, counter-clockwise.
+    zone_dndx : ndarray, shape (m, 6)
+        [1/m] shape-function gradients.
+    zone_area : ndarray, shape (m,)
+        [m^2].
+    zone_lam, zone_mu : ndarray, shape (m,)
+        [Pa] plane Lame constants.
+    zone_density : ndarray, shape (m,)
+        [kg/m^3].
+    zone_young : ndarray, shape (m,)
+        [Pa] Young's modulus.
+    node_zone_ptr, node_zone_idx : ndarray of int
+        CSR of (3 x zone + local corner) per deformable node.
+    block_node_start, block_zone_start : ndarray of int, shape (nb + 1,)
+        Node and zone ranges of each block.
+    block_body : ndarray of int, shape (nb,)
+        Rigid body id of each block, or -1 (deformable).
+    block_loops : tuple of ndarray
+        Each block's outline, counter-clockwise node indices.
+    body_q0 : ndarray, shape (nr, 3)
+        [m, m, rad] centroid and angle of each rigid body.
+    body_mass : ndarray, shape (nr,)
+        [kg/m].
+    body_inertia : ndarray, shape (nr,)
+        [kg m] rotational inertia per unit thickness.
+    body_mode : ndarray of int8, shape (nr, 3)
+        0 free, 1 prescribed velocity, 2 servo, per DOF (x, y, rotation).
+    body_vpres : ndarray, shape (nr, 3)
+        [m/s, m/s, rad/s] prescribed velocities.
+    body_fe : ndarray, shape (nr, 3)
+        [N/m, N/m, N] static loads.
+    body_node_ptr : ndarray of int, shape (nr + 1,)
+        Slaved node ranges of each body (offset by ``n_def``).
+    slave_r : ndarray, shape (ns, 2)
+        [m] slaved nodes' offsets from their body's centroid at angle 0.
+    body_servo : tuple
+        A ServoSpec or None per body.
+    spring_a, spring_b, spring_k, spring_rest, spring_anchor : ndarray
+        Linear ties between nodes or to anchors: end nodes, stiffness [N/m/m], rest
+        separation [m], anchor point [m].
+    seg_nodes : ndarray of int, shape (s, 2)
+        Boundary segments under a follower pressure.
+    seg_pressure : ndarray, shape (s,)
+        [Pa] their pressures.
+    bnd_nodes : ndarray of int, shape (k, 2)
+        Specimen boundary segments of the block meshes.
+    bnd_edge : ndarray of int, shape (k,)
+        The outline edge each boundary segment lies on.
+    gravity : ndarray, shape (2,)
+        [m/s^2].
     """
 
     node_x0: np.ndarray
@@ -161,16 +206,29 @@ class Model:
 
 @dataclass
 class State:
-    """Dynamic state.
+    """The dynamic state of a model: positions, velocities and forces at one time.
 
-    Attributes
+    Made by :meth:`dfem.Model.state`; the solver advances it in place.
+
+    Parameters
     ----------
-    time : float [s]; step : int, steps taken.
-    node_x : (n, 2) [m] positions at ``time``; node_v : (n, 2) [m/s] at ``time - dt/2``.
-    node_f : (n, 2) [N/m] zone (internal) forces of the last step.
-    body_q : (nr, 3) [m, m, rad]; body_v : (nr, 3) [m/s, m/s, rad/s];
-    body_f : (nr, 3) [N/m, N/m, N] force and torque the model and loads exerted on each body
-        in the last step (what a load cell on a platen reads).
+    time : float
+        [s].
+    step : int
+        Steps taken.
+    node_x : ndarray, shape (n, 2)
+        [m] node positions at ``time``.
+    node_v : ndarray, shape (n, 2)
+        [m/s] node velocities at ``time - dt/2``.
+    node_f : ndarray, shape (n, 2)
+        [N/m] zone (internal) forces of the last step.
+    body_q : ndarray, shape (nr, 3)
+        [m, m, rad] rigid bodies' centroids and angles.
+    body_v : ndarray, shape (nr, 3)
+        [m/s, m/s, rad/s] rigid bodies' velocities.
+    body_f : ndarray, shape (nr, 3)
+        [N/m, N/m, N] force and torque the model and loads exerted on each body in the last
+        step (what a load cell on a platen reads).
     """
 
     time: float

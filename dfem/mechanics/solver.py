@@ -58,26 +58,38 @@ def _ro(a):
 
 
 class Solver:
-    """Explicit dynamic / quasi-static solver for a :class:`dfem.mechanics.model.Model`.
+    """Explicit dynamic / quasi-static solver of a :class:`dfem.Model`.
 
     Parameters
     ----------
     model : Model
+        The model (:meth:`dfem.ModelBuilder.finalize`).
     damping : {"local", "viscous", "none"}
         Local (Cundall, ``F_d = -alpha |F| sign(v)`` per DOF), mass-proportional viscous
         (``F_d = -c m v``), or none (dynamics).
-    damping_coefficient : float in [0, 1)
-        ``alpha`` for local damping (0.8, the quasi-static default); for viscous the
-        fraction of critical damping ``xi`` at ``damping_frequency`` (c = 4 pi f xi).
-    damping_frequency : float [Hz], required for viscous damping.
-    time_step_safety : float in (0, 1]; dt = safety * 2 / omega_bound.
-    dt : float [s] or None; overrides the computed step (e.g. to test stability).
-    mass_scaling : bool; scale node masses so every node has the step ``mass_scaling_dt``
-        (default: the unscaled critical step). Only for quasi-static runs.
-    mass_scaling_quantile : float in (0, 1] or None; with ``mass_scaling``, only make nodes
-        heavier: the step becomes the one of the node at this quantile of the unscaled node
-        steps, and nodes whose own step is shorter get just the mass that makes them stable
-        at it (the lab tests' option: physical velocities and masses everywhere else).
+    damping_coefficient : float
+        In [0, 1): ``alpha`` for local damping (0.8, the quasi-static default); for viscous
+        the fraction of critical damping ``xi`` at ``damping_frequency`` (c = 4 pi f xi).
+    damping_frequency : float or None
+        [Hz], required for viscous damping.
+    time_step_safety : float
+        In (0, 1]: dt = safety x 2 / omega_bound.
+    dt : float or None
+        [s]; overrides the computed step (e.g. to test stability).
+    mass_scaling : bool
+        Scale node masses so every node has the step ``mass_scaling_dt`` (default: the
+        unscaled critical step). Only for quasi-static runs.
+    mass_scaling_dt : float or None
+        [s]; the step mass scaling aims at; None: the unscaled critical step times
+        ``time_step_safety``.
+    mass_scaling_quantile : float or None
+        In (0, 1]; with ``mass_scaling``, only make nodes heavier: the step becomes the one
+        of the node at this quantile of the unscaled node steps, and nodes whose own step is
+        shorter get just the mass that makes them stable at it (the lab tests' option:
+        physical velocities and masses everywhere else).
+    guard_factor : float
+        [-]; the run stops with ``InstabilityError`` once the kinetic energy exceeds this
+        many times the energy put in (a runaway step).
     """
 
     def __init__(self, model, *, damping: str = "local", damping_coefficient: float = 0.8,

@@ -17,30 +17,44 @@ import numpy as np
 
 @dataclass(frozen=True)
 class BlockMesh:
-    """Zoned blocks plus their interfaces.
+    """Zoned blocks plus their interfaces: the output of the meshing stage.
+
+    Made by :func:`dfem.mesh_scene` (``.mesh``), :func:`dfem.read_gmsh_blocks` or
+    :meth:`BlockMesh.from_blocks`; added to a model with :meth:`dfem.ModelBuilder.add_blocks`.
+    Sizes: n nodes, m zones, nb blocks, ni interface segments.
 
     Attributes
     ----------
-    node_x : (n, 2) float64 [m]   node positions, grouped by block.
-    zone_nodes : (m, 3) int       triangle node indices, counter-clockwise.
-    block_node_start : (nb+1,) int
-    block_zone_start : (nb+1,) int
-    block_loops : list of (k,) int arrays
+    node_x : ndarray, shape (n, 2)
+        [m] node positions, grouped by block.
+    zone_nodes : ndarray of int, shape (m, 3)
+        Triangle node indices, counter-clockwise.
+    block_node_start : ndarray of int, shape (nb + 1,)
+        Node range of each block.
+    block_zone_start : ndarray of int, shape (nb + 1,)
+        Zone range of each block.
+    block_loops : list of ndarray of int
         Outer boundary nodes of each block in counter-clockwise order (first not repeated).
         A block with holes (e.g. a plate with a hole) lists only its outer loop here.
-    iface_nodes : (ni, 4) int
+    iface_nodes : ndarray of int, shape (ni, 4)
         Interface segments: (a0, a1, b0, b1); a0-a1 is a boundary segment of block
         ``iface_blocks[i, 0]`` and b0-b1 the coincident one of block ``iface_blocks[i, 1]``,
         with a0 at b0 and a1 at b1.
-    iface_blocks : (ni, 2) int
-    iface_kind : (ni,) int8       FLAW or JOINT (codes of ``dfem.geometry.tessellation``).
-    iface_joint : (ni,) int       joint segment index or -1.
-    iface_dzmin : (ni,) float64 [m]
-        Smallest width, normal to the interface, of the two zones adjoining the segment
+    iface_blocks : ndarray of int, shape (ni, 2)
+        The two blocks of each interface segment.
+    iface_kind : ndarray of int8, shape (ni,)
+        FLAW or JOINT (codes of ``dfem.geometry.tessellation``).
+    iface_joint : ndarray of int, shape (ni,)
+        Joint segment index, or -1.
+    iface_dzmin : ndarray, shape (ni,)
+        [m] smallest width, normal to the interface, of the two zones adjoining the segment
         (the paper's Fig. 6, used by Eq. 7).
-    bnd_nodes : (nbnd, 2) int     specimen-boundary segments (node pairs, CCW along the block).
-    bnd_edge : (nbnd,) int        which edge of the specimen outline each segment lies on.
-    block_tag : (nb,) int         the tessellation block each mesh block came from.
+    bnd_nodes : ndarray of int, shape (nbnd, 2)
+        Specimen-boundary segments (node pairs, counter-clockwise along the block).
+    bnd_edge : ndarray of int, shape (nbnd,)
+        Which edge of the specimen outline each segment lies on.
+    block_tag : ndarray of int, shape (nb,) or None
+        The tessellation block each mesh block came from.
     """
 
     node_x: np.ndarray

@@ -14,7 +14,21 @@ from dfem.scene import JointSet, NonPersistentJoint, Scene, SegmentJoint
 
 @dataclass
 class MeshedScene:
-    """What ``dfem mesh`` produces for a scene."""
+    """What ``dfem mesh`` produces for a scene: its blocks and their zones.
+
+    Returned by :func:`dfem.mesh_scene`; :meth:`summary` gives the ``summary.json`` keys.
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene that was meshed.
+    tessellation : Tessellation
+        The blocks as polygons [m] with their flaw and joint edges.
+    mesh : BlockMesh
+        The triangular zones of every block and the interfaces between blocks.
+    timings : dict of str to float
+        Wall time of each meshing stage [s].
+    """
 
     scene: Scene
     tessellation: Tessellation
@@ -299,7 +313,28 @@ def vertex_zone_floor(scene: Scene, tess: Tessellation, sizes) -> np.ndarray | N
 
 
 def mesh_scene(scene: Scene) -> MeshedScene:
-    """Tessellate and zone a scene; raises DfemInputError for bad input."""
+    """Tessellate a scene's specimen into blocks and zone each block with gmsh.
+
+    What ``dfem mesh`` does, without writing files.
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene; its ``specimen``, ``tessellation``, ``joints`` and ``mesh`` tables are
+        read.
+
+    Returns
+    -------
+    MeshedScene
+        The tessellation and the zoned block mesh (:class:`dfem.BlockMesh`) with their
+        timings [s].
+
+    Raises
+    ------
+    DfemInputError
+        For a specimen, tessellation, joint or mesh that cannot be built; the message names
+        the key.
+    """
     from dfem.meshing.zoning import mesh_tessellation
 
     t0 = time.perf_counter()

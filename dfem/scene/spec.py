@@ -282,7 +282,34 @@ def _default_materials() -> dict:
 
 
 class Scene(_Strict):
-    """A whole validated scene. Build with :func:`load_scene` or :func:`scene_from_dict`."""
+    """A whole validated scene: one virtual experiment.
+
+    Build it with :func:`dfem.load_scene` or :func:`dfem.scene_from_dict`; each table is
+    validated on construction (pydantic), with SI units throughout. The keys, units and
+    defaults of every table are in the scene contract (docs/scene-format.md).
+
+    Parameters
+    ----------
+    title : str
+        Shown on the pictures and in ``result.json``.
+    specimen : Specimen
+        The ``[specimen]`` table: shape (rectangle, disc or polygon) and size [m].
+    tessellation : TessellationSpec
+        The ``[tessellation]`` table: Voronoi or Trigon blocks, edge length [m], seed.
+    joints : list of NonPersistentJoint, SegmentJoint or JointSet
+        The ``[[joints]]`` array: joints cut through the blocks.
+    mesh : MeshSpec
+        The ``[mesh]`` table: the zone size [m] of the blocks' triangular zones.
+    materials : dict of str to ElasticMaterial or ContactMaterial
+        The ``[materials.<name>]`` tables: the rock [Pa, kg/m^3] and the contact
+        materials (``flaw``, joints) [Pa/m, Pa, deg].
+    test : TestSpec
+        The ``[test]`` table: which laboratory test and its loading [Pa, m/s, m].
+    solver : SolverSpec
+        The ``[solver]`` table: damping, time-step safety, mass scaling, threads.
+    output : OutputSpec
+        The ``[output]`` table: how often VTU frames and history rows are written [steps].
+    """
 
     title: str = ""
     specimen: Specimen = Specimen(width=0.10, height=0.05)
@@ -465,7 +492,24 @@ def _first_model(ann):
 
 
 def scene_from_dict(data: dict) -> Scene:
-    """Validate plain data into a Scene (raises DfemInputError)."""
+    """Validate plain data (the tables of a scene file) into a Scene.
+
+    Parameters
+    ----------
+    data : dict
+        The scene's tables, as ``tomllib`` reads a scene file: ``{"specimen": {...},
+        "test": {...}, ...}``; values in SI units (docs/scene-format.md).
+
+    Returns
+    -------
+    Scene
+        The validated scene.
+
+    Raises
+    ------
+    DfemInputError
+        For an unknown key or a value out of its range; the message names the key.
+    """
     if not isinstance(data, dict):
         raise DfemInputError("scene", type(data).__name__, "must be a table of keys")
     try:
@@ -488,7 +532,29 @@ def scene_fingerprint(scene: Scene) -> str:
 
 
 def load_scene(path: str | Path, sets: list[str] | dict | None = None) -> Scene:
-    """Read a TOML scene file, apply ``--set`` overrides, validate."""
+    """Read a TOML scene file, apply overrides, and validate it.
+
+    Parameters
+    ----------
+    path : str or Path
+        The scene file (the keys, units and defaults are in the scene contract,
+        docs/scene-format.md).
+    sets : list of str, dict or None
+        Overrides applied before validation, as ``dfem run --set``: strings
+        ``"KEY=VALUE"`` (e.g. ``"mesh.zone_size=5e-3"``, the value in TOML syntax) or a
+        dict ``{KEY: value}``; ``null`` restores a key's default.
+
+    Returns
+    -------
+    Scene
+        The validated scene.
+
+    Raises
+    ------
+    DfemInputError
+        For a file that cannot be read or is not TOML, an unknown key, or a value out of its
+        range; the message names the key.
+    """
     path = Path(path)
     try:
         raw = path.read_bytes()

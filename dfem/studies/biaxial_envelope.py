@@ -108,7 +108,45 @@ def biaxial_envelope(
     pictures: bool = False,
     reuse: bool = False,
 ) -> dict:
-    """Run the sweep, fit, write the files; returns ``{"rows", "mean", "fit", "brazilian"}``."""
+    """Run biaxial tests at several confining stresses and fit Mohr-Coulomb.
+
+    Writes ``biaxial_envelope.csv`` and the figures into ``outdir``, each run's folder under
+    it.
+
+    Parameters
+    ----------
+    scene : Scene
+        A scene with ``test.kind = "biaxial"`` (or ``"ucs"``, run as biaxial); its
+        ``test.confining_stress`` is replaced by each of ``confining_stresses``.
+    confining_stresses : sequence of float
+        Two or more different confining stresses sigma_3 >= 0 [Pa] (default 0, 0.5, 1 and
+        2 MPa).
+    outdir : str or Path
+        The sweep's folder.
+    seeds : int
+        Tessellations per confining stress (``tessellation.seed`` and the next ones).
+    brazilian : Scene or None
+        A Brazilian scene run with the same materials and seeds: the rock's tensile strength
+        beside the fit.
+    workers : int or None
+        Local processes; None: the number of cores, at most the number of runs.
+    dask : str or None
+        The address of a dask distributed scheduler to run on instead.
+    progress : bool or None
+        Show a progress bar; None: only on a terminal.
+    pictures : bool
+        Render each run's pictures.
+    reuse : bool
+        Read back runs already finished in ``outdir`` instead of running them again.
+
+    Returns
+    -------
+    dict
+        ``"rows"`` (one per run: ``confining_stress``, ``peak_axial_stress``,
+        ``young_modulus`` [Pa], ``poisson_ratio``, ...), ``"mean"`` (per confining stress),
+        ``"fit"`` (the Mohr-Coulomb cohesion [Pa] and friction angle [deg] of the peaks) and
+        ``"brazilian"`` (the tensile strengths [Pa], or None).
+    """
     if scene.test.kind not in ("biaxial", "ucs"):
         raise DfemInputError("test.kind", scene.test.kind,
                              'a biaxial envelope needs a "biaxial" (or "ucs") scene')

@@ -47,7 +47,39 @@ def calibrate(
     workers: int | None = None,
     progress: bool | None = None,
 ) -> dict:
-    """Find ``param`` such that the UCS equals ``target_ucs`` [Pa] within ``tol``."""
+    """Find the value of a scene key that gives a target UCS.
+
+    Runs the UCS test of the scene at trial values of ``param`` (a bracket, then the
+    Illinois variant of the secant method) until the UCS is within ``tol`` of the target;
+    writes ``calibration.json`` and ``calibration.png`` into ``outdir``.
+
+    Parameters
+    ----------
+    scene : Scene
+        A scene with ``test.kind = "ucs"``; its value of ``param`` is the starting point.
+    target_ucs : float
+        The UCS to reach [Pa], > 0.
+    outdir : str or Path
+        The calibration's folder (one run folder per trial).
+    param : str
+        The scene key varied (a dotted path, as ``--set``), default the flaw cohesion
+        ``materials.flaw.cohesion`` [Pa]; its starting value must be > 0.
+    tol : float
+        Relative tolerance on the UCS [-].
+    max_runs : int
+        At most this many UCS runs.
+    workers : int or None
+        Local processes for the bracketing runs.
+    progress : bool or None
+        Show a progress bar; None: only on a terminal.
+
+    Returns
+    -------
+    dict
+        ``param``, ``target_ucs`` [Pa], ``value`` (the best value of ``param``), ``ucs``
+        [Pa] (its UCS), ``relative_error``, ``converged`` and ``evaluations`` (every trial);
+        ``error`` when no trial bracketed the target.
+    """
     if scene.test.kind != "ucs":
         raise DfemInputError("test.kind", scene.test.kind, 'calibration runs the "ucs" test')
     if not np.isfinite(target_ucs) or target_ucs <= 0:

@@ -80,10 +80,44 @@ def envelope(
     pictures: bool = False,
     reuse: bool = False,
 ) -> dict:
-    """Run the sweep and write envelope.csv / envelope.png; returns the table as a dict.
+    """Run a direct shear test at several normal stresses: the strength envelope.
 
-    ``reuse``: runs already finished in ``outdir`` with the same scene and dfem version are
-    read back instead of run again (an interrupted or extended sweep goes on where it was)."""
+    Writes ``envelope.csv`` (one row per run) and ``envelope.png`` (the peaks against the
+    normal stress with the scene's analytic branches) into ``outdir``, and each run's folder
+    under it.
+
+    Parameters
+    ----------
+    scene : Scene
+        A scene with ``test.kind = "direct_shear"``; its ``test.normal_stress`` is replaced
+        by each of ``normal_stresses``.
+    normal_stresses : sequence of float
+        The normal stresses [Pa] (default 0.3 to 2.4 MPa in steps of 0.3 MPa).
+    outdir : str or Path
+        The sweep's folder.
+    seeds : int
+        Tessellations per normal stress: the scene's ``tessellation.seed`` and the next
+        ``seeds - 1``; the table gives their mean and standard deviation.
+    workers : int or None
+        Local processes; None: the number of cores, at most the number of runs.
+    dask : str or None
+        The address of a dask distributed scheduler to run on instead.
+    progress : bool or None
+        Show a progress bar; None: only on a terminal.
+    pictures : bool
+        Render each run's pictures.
+    reuse : bool
+        Read back runs already finished in ``outdir`` with the same scene and dfem version
+        instead of running them again.
+
+    Returns
+    -------
+    dict
+        ``{"rows": [...], "mean": {...}}``: one row per run (``normal_stress``,
+        ``peak_shear_stress``, ``residual_shear_stress`` [Pa], ``shear_displacement_at_peak``,
+        ``dilation_at_peak`` [m], ``peak_reached``, ...) and the mean over seeds per normal
+        stress (``normal_stress``, ``peak_mean``, ``peak_std`` [Pa], ``runs``).
+    """
     if scene.test.kind != "direct_shear":
         raise DfemInputError("test.kind", scene.test.kind, 'an envelope needs "direct_shear"')
     check_seeds(seeds)

@@ -29,11 +29,34 @@ def attach(solver, contacts) -> None:
 
 def run_with_contacts(solver, state, contacts, steps: int, *, chunk: int = 2000,
                       callback=None):
-    """Advance ``state`` by ``steps`` steps with contacts; returns ``state``.
+    """Advance a model with contacts by a number of steps.
 
-    ``callback(state)`` runs every ``chunk`` steps and at the end (e.g. to record
-    histories); chunks that end early for a contact refresh are resumed to that boundary.
-    Raises the solver's InstabilityError on a non-finite or runaway step.
+    Chunks that end early for a contact refresh are resumed to the chunk boundary.
+
+    Parameters
+    ----------
+    solver : Solver
+        The solver of the model.
+    state : State
+        The state to advance, in place.
+    contacts : Contacts
+        The contacts (:meth:`dfem.Contacts.build`); attached to the solver if not yet.
+    steps : int
+        Number of explicit steps.
+    chunk : int
+        Steps between broad-phase contact refreshes and ``callback`` calls.
+    callback : callable or None
+        ``callback(state)`` after every chunk and at the end (e.g. to record a history).
+
+    Returns
+    -------
+    State
+        ``state``, advanced.
+
+    Raises
+    ------
+    InstabilityError
+        On a non-finite or runaway step.
     """
     attach(solver, contacts)
     m = solver.model

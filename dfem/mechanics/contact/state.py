@@ -36,15 +36,34 @@ def _as_law(name, m) -> ContactLaw:
 
 
 class Contacts:
-    """Contact points between blocks (fixed-capacity buffers with history).
+    """Contact points between blocks: fixed-capacity buffers with their history.
+
+    Build them with :meth:`Contacts.build`; the constructor is internal.
 
     Per-contact views (first :attr:`count` rows): :attr:`node`, :attr:`edge`,
     :attr:`sigma_n` [Pa] (compression positive), :attr:`tau` [Pa], :attr:`bonded`,
     :attr:`mode` (0 stick, 1 slip, 2 open), :attr:`fail` (0 none, 1 tension, 2 shear),
     :attr:`fail_time` [s], :attr:`fail_step`, :attr:`length` [m] (tributary length times
     weight), :attr:`un` [m] (effective gap), :attr:`damage` (the softening law's D).
-    Crack bookkeeping: :attr:`cracks`,
-    :meth:`crack_counts`, :attr:`crack_history`, :attr:`friction_work` [J/m].
+    Crack bookkeeping: :attr:`cracks`, :meth:`crack_counts`, :attr:`crack_history`,
+    :attr:`friction_work` [J/m].
+
+    Parameters
+    ----------
+    model : Model
+        The model the contacts belong to.
+    et : dict
+        The model's boundary edge tables.
+    laws : list of ContactLaw
+        The contact materials, indexed by the contacts' material index.
+    capacity : int
+        Initial buffer size (grown on overflow).
+    skin : float
+        Detection distance [m].
+    node_home : ndarray of int
+        Each node's own block.
+    default_mat : int
+        Material index of new contacts between nodes on no interface.
     """
 
     def __init__(self, model, et, laws: list[ContactLaw], *, capacity: int, skin: float,
