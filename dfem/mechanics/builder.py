@@ -87,9 +87,23 @@ class ModelBuilder:
 
     # ----------------------------------------------------------------- geometry
     def add_blocks(self, blockmesh, material: ElasticMaterial, block_material=None) -> range:
-        """Add every block of a BlockMesh as a deformable block; returns their node range.
+        """Add every block of a BlockMesh as a deformable block.
 
-        ``block_material`` optionally maps block index -> ElasticMaterial (dict or sequence).
+        Parameters
+        ----------
+        blockmesh : BlockMesh
+            The blocks and their zones (:func:`dfem.mesh_scene`, :func:`dfem.read_gmsh_blocks`
+            or :meth:`dfem.BlockMesh.from_blocks`), coordinates [m].
+        material : ElasticMaterial
+            The material of every block.
+        block_material : dict or sequence of ElasticMaterial, optional
+            Per-block materials (block index -> material) overriding ``material``.
+
+        Returns
+        -------
+        range
+            The model node indices of the mesh's nodes (``range.start`` is the offset that
+            :meth:`dfem.Contacts.build` needs).
         """
         require(isinstance(material, ElasticMaterial), "material", type(material).__name__,
                 "an ElasticMaterial")
@@ -115,11 +129,26 @@ class ModelBuilder:
         return range(start, self._n_def)
 
     def add_rigid(self, vertices, *, density=None, mass=None, inertia=None) -> int:
-        """Add a rigid polygon (3 DOF); returns its body id.
+        """Add a rigid polygon block (3 DOF: x, y, rotation).
 
-        Give ``density`` [kg/m^3] (mass and polar inertia from the polygon), or ``mass``
-        [kg/m] and ``inertia`` [kg m] directly. Its vertices become slaved nodes and its
-        boundary loop.
+        Its vertices become slaved nodes and its boundary loop. Give ``density``, or ``mass``
+        and ``inertia``.
+
+        Parameters
+        ----------
+        vertices : array_like, shape (k, 2)
+            [m] polygon corners, k >= 3, either orientation.
+        density : float, optional
+            [kg/m^3]; mass and polar inertia from the polygon.
+        mass : float, optional
+            [kg/m] when no density is given.
+        inertia : float, optional
+            [kg m] polar inertia per unit thickness about the centroid, with ``mass``.
+
+        Returns
+        -------
+        int
+            The body id (for :meth:`fix_body`, :meth:`set_body_velocity`, ...).
         """
         v = np.asarray(vertices, float)
         require(v.ndim == 2 and v.shape[1] == 2 and len(v) >= 3, "rigid.vertices", v.shape,
@@ -142,7 +171,20 @@ class ModelBuilder:
         return len(self._bodies) - 1
 
     def rigid_point(self, body: int, point) -> RigidPoint:
-        """A slaved node of ``body`` at world point ``point`` [m] (e.g. a spring anchor)."""
+        """A slaved node of a rigid body at a given point (e.g. a spring anchor).
+
+        Parameters
+        ----------
+        body : int
+            The body id (:meth:`add_rigid`).
+        point : array_like, shape (2,)
+            [m] the point, in world coordinates at the reference position.
+
+        Returns
+        -------
+        RigidPoint
+            The slaved node, for :meth:`add_spring` and :meth:`apply_force`.
+        """
         b = self._body(body)
         b.points.append(np.asarray(point, float))
         return RigidPoint(body, len(b.points) - 1)
@@ -194,12 +236,32 @@ class ModelBuilder:
 
     # ----------------------------------------------------------------- node loads
     def fix(self, nodes, dofs: str = "xy") -> None:
-        """Fix DOFs (velocity 0) of a node set (predicate, mask or indices)."""
+        """Fix degrees of freedom (velocity 0) of a set of deformable nodes.
+
+        Parameters
+        ----------
+        nodes : callable, bool array or int array
+            The node set: a predicate ``(x, y) -> bool array`` of the reference positions [m]
+            (see :meth:`nodes_where`), a mask over the deformable nodes added so far, or node
+            indices.
+        dofs : str
+            Which DOFs: ``"x"``, ``"y"`` or ``"xy"``.
+        """
         self.set_velocity(nodes, **{c: 0.0 for c in "xy" if c in dofs}, _key="fix.nodes")
 
     def set_velocity(self, nodes, x: float | None = None, y: float | None = None,
                      _key: str = "velocity.nodes") -> None:
-        """Prescribe velocity [m/s] on DOFs ``x`` and/or ``y`` of a node set."""
+        """Prescribe the velocity of a set of deformable nodes.
+
+        Parameters
+        ----------
+        nodes : callable, bool array or int array
+            The node set: a predicate ``(x, y) -> bool array`` of the reference positions [m]
+            (see :meth:`nodes_where`), a mask over the deformable nodes added so far, or node
+            indices.
+        x, y : float or None
+            [m/s] the velocity of each DOF; None leaves that DOF free.
+        """
         idx = select_nodes(self.deformable_x(), nodes, _key)
         for d, val in enumerate((x, y)):
             if val is not None:
@@ -207,7 +269,18 @@ class ModelBuilder:
                 self._node_mode.append((idx, d, float(val)))
 
     def apply_force(self, nodes, fx: float = 0.0, fy: float = 0.0) -> None:
-        """Constant force [N/m] on every node of the set (or on a RigidPoint)."""
+        """Apply a constant force to every node of a set (or to a RigidPoint).
+
+        Parameters
+        ----------
+        nodes : callable, bool array or int array
+            The node set: a predicate ``(x, y) -> bool array`` of the reference positions [m]
+            (see :meth:`nodes_where`), a mask over the deformable nodes added so far, or node
+            indices.
+            Or a :class:`RigidPoint` of :meth:`rigid_point`.
+        fx, fy : float
+            [N/m] force per node, per unit thickness.
+        """
         require(np.isfinite(fx) and np.isfinite(fy), "force", (fx, fy), "finite numbers [N/m]")
         if isinstance(nodes, RigidPoint):
             self._node_force.append((nodes, (fx, fy)))
@@ -224,19 +297,42 @@ class ModelBuilder:
         return s
 
     def apply_traction(self, segments, traction) -> None:
-        """Uniform dead traction (tx, ty) [Pa] on segments (``bnd_edge`` index or pairs)."""
+        """Apply a uniform dead traction to boundary segments.
+
+        Parameters
+        ----------
+        segments : int or array_like of int, shape (k, 2)
+            A specimen-boundary edge index (``bnd_edge``) or node pairs (e.g. from
+            :meth:`segments_where`).
+        traction : array_like, shape (2,)
+            [Pa] (tx, ty), fixed in direction as the body deforms.
+        """
         t = np.asarray(traction, float)
         require(t.shape == (2,) and np.all(np.isfinite(t)), "traction", traction,
                 "two finite numbers [Pa]")
         self._tractions.append((self._segments(segments), t))
 
     def apply_pressure(self, segments, pressure: float) -> None:
-        """Follower pressure [Pa] (positive pushes inward, along the deformed normal)."""
+        """Apply a follower pressure to boundary segments.
+
+        Parameters
+        ----------
+        segments : int or array_like of int, shape (k, 2)
+            A specimen-boundary edge index (``bnd_edge``) or node pairs.
+        pressure : float
+            [Pa]; positive pushes inward, along each segment's current (deformed) normal.
+        """
         require(np.isfinite(pressure), "pressure", pressure, "a finite number [Pa]")
         self._pressures.append((self._segments(segments), float(pressure)))
 
     def set_gravity(self, g) -> None:
-        """Gravity acceleration (gx, gy) [m/s^2] on all masses."""
+        """Set the gravity acceleration on every mass of the model.
+
+        Parameters
+        ----------
+        g : array_like, shape (2,)
+            [m/s^2] (gx, gy), e.g. ``(0.0, -9.81)``.
+        """
         g = np.asarray(g, float)
         require(g.shape == (2,) and np.all(np.isfinite(g)), "gravity", g, "two finite numbers")
         self._gravity = g
@@ -248,13 +344,31 @@ class ModelBuilder:
         return self._bodies[body]
 
     def fix_body(self, body: int, dofs: str = "xyr") -> None:
-        """Fix DOFs of a rigid body (x, y, r = rotation)."""
+        """Fix degrees of freedom of a rigid body.
+
+        Parameters
+        ----------
+        body : int
+            The body id (:meth:`add_rigid`).
+        dofs : str
+            Any of ``"x"``, ``"y"``, ``"r"`` (rotation); default all three.
+        """
         b = self._body(body)
         for d in parse_dofs(dofs, "fix_body.dofs", "xyr"):
             b.mode[d], b.vpres[d] = 1, 0.0
 
     def set_body_velocity(self, body: int, x=None, y=None, r=None) -> None:
-        """Prescribe body velocity [m/s] (x, y) and angular velocity [rad/s] (r)."""
+        """Prescribe the velocity of a rigid body.
+
+        Parameters
+        ----------
+        body : int
+            The body id (:meth:`add_rigid`).
+        x, y : float or None
+            [m/s] velocity of the centroid; None leaves the DOF free.
+        r : float or None
+            [rad/s] angular velocity, counter-clockwise positive; None leaves it free.
+        """
         b = self._body(body)
         for d, val in enumerate((x, y, r)):
             if val is not None:
@@ -262,16 +376,50 @@ class ModelBuilder:
                 b.mode[d], b.vpres[d] = 1, float(val)
 
     def apply_body_force(self, body: int, fx=0.0, fy=0.0, torque=0.0) -> None:
-        """Constant force [N/m] at the centroid and torque [N] on a rigid body."""
+        """Apply a constant force and torque to a rigid body.
+
+        Parameters
+        ----------
+        body : int
+            The body id (:meth:`add_rigid`).
+        fx, fy : float
+            [N/m] force at the centroid, per unit thickness.
+        torque : float
+            [N] torque per unit thickness (N m/m), counter-clockwise positive.
+        """
         self._body(body).force[:] += (fx, fy, torque)
 
     def servo_body(self, body: int, dof: str, stress: float, area: float, *, push: float = -1,
                    gain: float | None = None, gain_factor: float = 0.2,
                    max_speed: float = np.inf, integral_steps: float | None = None) -> None:
-        """Servo-control a body DOF to hold ``stress`` [Pa] over ``area`` [m^2/m].
+        """Servo-control one DOF of a rigid body to hold a stress on the specimen.
 
-        ``push`` = +1 or -1 is the direction the body pushes the specimen along ``dof``
-        (-1 for a top platen pressing down). See :class:`dfem.mechanics.loading.ServoSpec`.
+        The body's velocity along ``dof`` follows the force error (a PI controller; see
+        :class:`dfem.mechanics.loading.ServoSpec` and docs/theory.md, "Servo").
+
+        Parameters
+        ----------
+        body : int
+            The body id (:meth:`add_rigid`).
+        dof : {"x", "y"}
+            The servo-controlled DOF.
+        stress : float
+            [Pa] the stress to hold.
+        area : float
+            [m^2/m] the area it acts on, per unit thickness (e.g. the platen width [m]).
+        push : {-1, +1}
+            The direction the body pushes the specimen along ``dof`` (-1 for a top platen
+            pressing down).
+        gain : float or None
+            [(m/s) / (N/m)] proportional gain; None: ``gain_factor / (k_body dt)``, with k_body the
+            stiffness attached to the body.
+        gain_factor : float
+            In (0, 1), used when ``gain`` is None.
+        max_speed : float
+            [m/s] cap on the servo velocity.
+        integral_steps : float or None
+            Integral time in steps (>= 1), 0 for the proportional servo alone; None: the
+            default for ``gain_factor``.
         """
         b = self._body(body)
         d = parse_dofs(dof, "servo.dof", "xy")
@@ -291,9 +439,21 @@ class ModelBuilder:
 
     # ----------------------------------------------------------------- springs
     def add_spring(self, a, b=None, stiffness=1.0, anchor=None) -> None:
-        """Linear tie between node/RigidPoint ``a`` and ``b`` (None = ground at ``anchor``,
-        default ``a``'s reference position). ``stiffness`` k or (kx, ky) [N/m/m]; the rest
-        length is the reference separation."""
+        """Tie two points with a linear spring (or one point to the ground).
+
+        The rest length is the points' reference separation.
+
+        Parameters
+        ----------
+        a : int or RigidPoint
+            A deformable node index or a :meth:`rigid_point`.
+        b : int, RigidPoint or None
+            The other end; None ties ``a`` to the ground at ``anchor``.
+        stiffness : float or array_like, shape (2,)
+            [N/m/m] k, or (kx, ky).
+        anchor : array_like, shape (2,), optional
+            [m] the ground point when ``b`` is None (default: ``a``'s reference position).
+        """
         k = np.broadcast_to(np.asarray(stiffness, float), (2,)).copy()
         require(bool(np.all(np.isfinite(k)) and np.all(k >= 0) and k.max() > 0),
                 "spring.stiffness", stiffness, "values >= 0 [N/m/m], not all zero")
@@ -301,7 +461,14 @@ class ModelBuilder:
 
     # ----------------------------------------------------------------- finalize
     def finalize(self):
-        """Build the frozen :class:`dfem.mechanics.model.Model`."""
+        """Build the frozen model from what was added.
+
+        Returns
+        -------
+        Model
+            The model for :class:`dfem.Solver` and :meth:`dfem.Contacts.build`; its initial
+            state is :meth:`dfem.Model.state`.
+        """
         from dfem.mechanics.assemble import finalize
 
         require(self._n_def > 0 or self._bodies, "model", "empty",
