@@ -44,7 +44,7 @@ templates_path = ["_templates"]
 
 # Markdown: GitHub-style heading anchors, so the pages' `file.md#heading` links resolve
 myst_heading_anchors = 6
-myst_enable_extensions = ["dollarmath"]
+
 
 # API reference
 autosummary_generate = True

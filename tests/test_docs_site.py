@@ -7,6 +7,9 @@ one runs in tests/test_gallery.py.
 
 from __future__ import annotations
 
+import html
+import inspect
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -46,3 +49,10 @@ def test_every_public_name_has_a_reference_page(site):
         page = site / "generated" / f"dfem.{name}.html"
         assert page.is_file(), f"no reference page for dfem.{name}"
         assert f"generated/dfem.{name}.html" in api, f"dfem.{name} not listed on api.html"
+        # the docstring is on the page: its first line up to any role (``:func:`x``` renders
+        # as ``x()``), inline code as plain text, as the HTML text shows it
+        first = (inspect.getdoc(getattr(dfem, name)) or "").splitlines()[0]
+        plain = re.split(r":\w+:`", first)[0].replace("``", "").replace("'", "\u2019").split()
+        assert len(plain) >= 3, f"dfem.{name}: docstring starts with markup: {first!r}"
+        text = " ".join(html.unescape(re.sub(r"<[^>]+>", "", page.read_text())).split())
+        assert " ".join(plain) in text, f"dfem.{name}: {first!r} not on its page"
