@@ -60,6 +60,10 @@ def test_gallery_script_runs(script):
         # the coarse disc splits: a positive strength of the order of the flaws' 1.1 MPa
         # tension (0.3-3x: the Brazilian formula on 9 blocks is not the flaw strength)
         assert 0.3 < strength < 3.3, out
+    elif script.stem == "plot_03_envelope":
+        peaks = [float(v) for v in re.findall(r"peak shear stress ([0-9.]+) MPa", out)]
+        # one run per normal stress, each with a positive peak
+        assert len(peaks) == 2 and min(peaks) > 0, out
     elif script.stem == "plot_04_run_folder_pyvista":
         n = int(re.search(r"(\d+) frames", out).group(1))
         assert n >= 2, out
