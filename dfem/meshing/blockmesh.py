@@ -134,10 +134,22 @@ class BlockMesh:
 
     @staticmethod
     def from_blocks(blocks: list[tuple[np.ndarray, np.ndarray]]) -> BlockMesh:
-        """Build a BlockMesh (without interfaces) from per-block ``(node_x, triangles)``.
+        """Build a BlockMesh (without interfaces) from each block's nodes and triangles.
 
-        Triangles index the block's own nodes; they are re-oriented counter-clockwise.
-        Useful for scripts and tests that build geometry by hand.
+        Useful for scripts and tests that build geometry by hand (the gallery's block on an
+        incline). The blocks share no nodes, so touching blocks meet only through contacts
+        found by detection.
+
+        Parameters
+        ----------
+        blocks : list of (ndarray, ndarray)
+            Per block: ``node_x``, shape (k, 2), [m] node positions, and ``triangles``,
+            shape (t, 3), int, indexing the block's own nodes (re-oriented counter-clockwise).
+
+        Returns
+        -------
+        BlockMesh
+            The blocks, in the order given.
         """
         xs, tris, loops = [], [], []
         nstart, zstart = [0], [0]
