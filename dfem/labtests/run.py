@@ -103,6 +103,10 @@ def run_scene(
     InstabilityError
         When the run goes unstable (the outputs so far are kept).
     """
+    if outdir is not None:
+        from dfem.io.paths import check_output_folder
+
+        check_output_folder(outdir, "outdir")  # before the (long) build, as every input
     ckpt = load_resume(outdir) if resume else None  # input errors before the (long) build
     return run_test(build_test(scene), outdir, progress=progress, pictures=pictures,
                     checkpoint_every=checkpoint_every, resume=ckpt or False)
