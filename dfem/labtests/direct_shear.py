@@ -76,9 +76,29 @@ def max_shear_displacement(scene) -> float:
 
 
 def build(scene: Scene) -> LabTest:
-    """The direct shear test of ``scene``, in named steps: the specimen's geometry and
-    loading (:class:`DirectShear`), the box, the platen and its servo, the contacts (with
-    the model), and the histories and stop rule (:meth:`DirectShear.lab_test`)."""
+    """Build the direct shear test in its shear box of a scene, ready to run.
+
+    Built in named steps: the specimen's geometry and loading (:class:`DirectShear`), the
+    box, the platen and its servo, the contacts (with the model), and the histories and
+    stop rule (:meth:`DirectShear.lab_test`).
+
+    Parameters
+    ----------
+    scene : Scene
+        A validated scene with ``test.kind = "direct_shear"`` and a rectangular specimen.
+
+    Returns
+    -------
+    LabTest
+        The meshed model, solver, contacts and state, with the template's measure and stop
+        rules; run it with :func:`dfem.run_test`.
+
+    Raises
+    ------
+    DfemInputError
+        For a scene this template cannot run (wrong ``test.kind``, a specimen shape it does
+        not take, inconsistent test keys).
+    """
     ds = DirectShear(scene)
     ds.build_model()
     return ds.lab_test()
