@@ -1,6 +1,9 @@
 """Rooms of human size: no module of dfem over MAX_MODULE lines, no function over
 MAX_FUNCTION lines (nested functions count in their parent), except the compiled kernels
-listed below with the reason a split would cost."""
+listed below with the reason a split would cost.
+
+Docstrings do not count: a numpydoc docstring documents every argument with its units,
+so it grows with the interface, not with the code a reader must hold in their head."""
 
 import ast
 from pathlib import Path
@@ -18,29 +21,41 @@ KERNELS = {
         "the per-contact update: geometry, law and force of one contact in one pass",
     "mechanics/kernels/detection.py:detect":
         "the broad phase: one sweep over boundary nodes with its candidate table in locals",
-    "mechanics/kernels/softening.py:softening_update":
-        "the softening law of one contact point: a scalar function numba inlines whole",
-    "mechanics/kernels/step.py:zones_and_nodes_par":
-        "the parallel zone and node pass: one prange region (a split costs a second region)",
-    "mechanics/kernels/bodies.py:bodies_update":
-        "the rigid-body update: reduce, integrate, place slaves in one loop over bodies",
 }
 
 #: not yet split (the next ones to split): none may grow, none may be added
 NOT_YET = {
-    "geometry/voronoi.py:tessellate": 119,
-    "io/meshfiles.py:_from_msh_groups": 81,
-    "labtests/base.py:run_lab": 110,
-    "labtests/biaxial.py:build": 186,
+    "geometry/voronoi.py:tessellate": 88,
+    "labtests/base.py:run_lab": 101,
+    "labtests/biaxial.py:build": 184,
     "labtests/ucs.py:build": 94,
     "mechanics/assemble.py:finalize": 118,
-    "mechanics/contact/geometry.py:interface_sides": 86,
-    "mechanics/contact/state.py:build": 124,
-    "meshing/zoning.py:mesh_tessellation": 116,
-    "meshing/zoning.py:split_blocks": 126,
-    "studies/calibrate.py:calibrate": 87,
-    "studies/paper.py:run_paper": 151,
+    "mechanics/contact/state.py:build": 95,
+    "meshing/zoning.py:mesh_tessellation": 103,
+    "meshing/zoning.py:split_blocks": 113,
+    "studies/calibrate.py:calibrate": 86,
+    "studies/paper.py:run_paper": 130,
 }
+
+
+def _docstring_lines(node) -> set[int]:
+    """Line numbers of the docstrings of ``node`` and of everything in it."""
+    lines = set()
+    for n in ast.walk(node):
+        if isinstance(n, ast.Module | ast.ClassDef | ast.FunctionDef | ast.AsyncFunctionDef):
+            first = n.body[0] if n.body else None
+            if (isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant)
+                    and isinstance(first.value.value, str)):
+                lines.update(range(first.lineno, first.end_lineno + 1))
+    return lines
+
+
+def _length(node) -> int:
+    """Lines of a function or module, its docstrings (and those nested in it) left out."""
+    start = getattr(node, "lineno", 1)
+    end = getattr(node, "end_lineno", None) or max(
+        (getattr(n, "end_lineno", 0) or 0 for n in ast.walk(node)), default=0)
+    return end - start + 1 - len(_docstring_lines(node))
 
 
 def _functions():
@@ -49,12 +64,17 @@ def _functions():
         tree = ast.parse(p.read_text())
         for node in ast.walk(tree):
             if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
-                yield f"{rel}:{node.name}", node.end_lineno - node.lineno + 1
+                yield f"{rel}:{node.name}", _length(node)
+
+
+def _module_length(p: Path) -> int:
+    text = p.read_text()
+    return len(text.splitlines()) - len(_docstring_lines(ast.parse(text)))
 
 
 def test_no_module_over_the_limit():
     long = {p.relative_to(PKG).as_posix(): n for p in PKG.rglob("*.py")
-            if (n := len(p.read_text().splitlines())) > MAX_MODULE}
+            if (n := _module_length(p)) > MAX_MODULE}
     assert long == {}
 
 
@@ -79,4 +99,7 @@ def test_the_check_can_fail(tmp_path):
     """A planted 81-line function is seen (the ast measure counts its lines)."""
     src = "def f():\n" + "    x = 1\n" * 80
     node = ast.parse(src).body[0]
-    assert node.end_lineno - node.lineno + 1 == 81 > MAX_FUNCTION
+    assert _length(node) == 81 > MAX_FUNCTION
+    # a docstring does not count, the code after it does
+    doc = 'def f():\n    """Doc.\n\n    More.\n    """\n' + "    x = 1\n" * 80
+    assert _length(ast.parse(doc).body[0]) == 81
