@@ -50,9 +50,14 @@ EXTRA = {
 }
 
 
+_LONGEST_FIRST = sorted(MOVED, key=len, reverse=True)
+
+
 def new_name(name: str) -> str | None:
     """The new path of old module ``name`` (None if it did not move)."""
-    for old in sorted(MOVED, key=len, reverse=True):
+    if not name.startswith("dfem."):  # every other import passes at once
+        return None
+    for old in _LONGEST_FIRST:
         if name == old or name.startswith(old + "."):
             return MOVED[old] + name[len(old):]
     return None

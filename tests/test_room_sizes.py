@@ -26,23 +26,6 @@ KERNELS = {
         "the rigid-body update: reduce, integrate, place slaves in one loop over bodies",
 }
 
-#: not yet split (the next ones to split): none may grow, none may be added
-NOT_YET = {
-    "geometry/voronoi.py:tessellate": 119,
-    "io/meshfiles.py:_from_msh_groups": 81,
-    "labtests/base.py:run_lab": 110,
-    "labtests/biaxial.py:build": 186,
-    "labtests/ucs.py:build": 94,
-    "mechanics/assemble.py:finalize": 118,
-    "mechanics/contact/geometry.py:interface_sides": 86,
-    "mechanics/contact/state.py:build": 124,
-    "meshing/zoning.py:mesh_tessellation": 116,
-    "meshing/zoning.py:split_blocks": 126,
-    "studies/calibrate.py:calibrate": 87,
-    "studies/paper.py:run_paper": 151,
-}
-
-
 def _functions():
     for p in sorted(PKG.rglob("*.py")):
         rel = p.relative_to(PKG).as_posix()
@@ -59,14 +42,8 @@ def test_no_module_over_the_limit():
 
 
 def test_no_function_over_the_limit():
-    long = {}
-    for name, n in _functions():
-        if n > MAX_FUNCTION and name not in KERNELS:
-            long[name] = max(long.get(name, 0), n)
-    grown = {k: n for k, n in long.items() if n > NOT_YET.get(k, MAX_FUNCTION)}
-    assert grown == {}, f"functions over {MAX_FUNCTION} lines: {grown}"
-    # the list of those not yet split shrinks as they are split
-    assert set(NOT_YET) <= set(long), f"split now, drop from NOT_YET: {set(NOT_YET) - set(long)}"
+    long = {name: n for name, n in _functions() if n > MAX_FUNCTION and name not in KERNELS}
+    assert long == {}, f"functions over {MAX_FUNCTION} lines: {long}"
 
 
 def test_the_kernel_exceptions_exist_and_are_long():

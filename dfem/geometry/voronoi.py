@@ -259,6 +259,84 @@ def reaches_into(polygons, detail_region) -> np.ndarray:
     return inter >= REACH_FRACTION * shapely.area(polys)
 
 
+def _edge_length(edge_length, small: float) -> float:
+    """``tessellation.edge_length`` as a float in (0, ``small``] (DfemInputError else)."""
+    try:
+        L = float(edge_length)
+    except (TypeError, ValueError):
+        raise DfemInputError("tessellation.edge_length", edge_length, "must be a number") from None
+    if isinstance(edge_length, bool) or not (math.isfinite(L) and 0.0 < L <= small):
+        raise DfemInputError("tessellation.edge_length", edge_length,
+                             f"must be > 0 and <= {small:g} (smaller side of the specimen)")
+    return L
+
+
+def _tess_domain(reg, tess_region):
+    """The part of the specimen ``reg`` inside ``tessellation.region``: one simple polygon."""
+    _, T = as_region(tess_region, key="tessellation.region")
+    D = shapely.intersection(reg, T)
+    if D.geom_type != "Polygon" or D.area <= 1e-9 * reg.area or len(D.interiors):
+        raise DfemInputError("tessellation.region", np.asarray(T.exterior.coords).tolist(),
+                             "must overlap the specimen in one simple piece of area > 0")
+    return shapely.Polygon(as_region(D)[0])
+
+
+def _merge_outside_detail(sub, detail_region, outer_edge_length, reg, L, small, seed,
+                          iterations, eps) -> None:
+    """Merge the blocks outside ``detail_region`` into whole pieces, or with
+    ``outer_edge_length`` into coarser Voronoi blocks (see :func:`tessellate`)."""
+    fids = sorted(sub.faces)
+    reach = reaches_into([sub.xy[sub.faces[f]] for f in fids], detail_region)
+    out = [f for f, r in zip(fids, reach, strict=True) if not r]
+    groups = None
+    if outer_edge_length is not None:
+        Lc = float(outer_edge_length)
+        if not (math.isfinite(Lc) and L <= Lc <= small):
+            raise DfemInputError("tessellation.outer_edge_length", outer_edge_length,
+                                 f"must be >= tessellation.edge_length = {L:g} m and <= "
+                                 f"{small:g} m (smaller side of the specimen)")
+        # an independent stream of the same seed: the fine blocks stay those of the
+        # full tessellation
+        crng = np.random.default_rng([seed, 1])
+        C, cfixed = _generators(reg, Lc, [], crng, eps)
+        C = _lloyd(C, cfixed, reg, iterations, Lc)
+        cent = np.array([sub.xy[sub.faces[f]].mean(axis=0) for f in out]).reshape(-1, 2)
+        near = cKDTree(C).query(cent)[1]
+        groups = {f: int(g) for f, g in zip(out, near, strict=True)}
+    sub.merge_outside(out, groups)
+
+
+def _cut_lines(reg_xy, reg, D, joints, kind, L, iterations, rng, eps, size):
+    """Every line that cuts the specimen into blocks: its outline, the tessellated domain's
+    outline, the joints and their continuations, the Voronoi ridges or Trigon lines."""
+    parts = [_segments(reg_xy)]
+    owner = [np.full(len(reg_xy), -1)]
+    if D is not reg:
+        dl = _segments(np.asarray(D.exterior.coords)[:-1])
+        parts.append(dl)
+        owner.append(np.full(len(dl), -1))
+    if joints:
+        parts.append(shapely.linestrings([[js.start, js.end] for js in joints]))
+        owner.append(np.arange(len(joints)))
+    if kind == "voronoi":
+        P, nfixed = _generators(D, L, joints, rng, eps)
+        P = _lloyd(P, nfixed, D, iterations, L)
+        r = _ridges(P, D, L, joints)
+        parts.append(r)
+        owner.append(np.full(len(r), -1))
+    elif kind == "trigon":
+        r = trigon_lines(D, joints, L, rng, eps)
+        parts.append(r)
+        owner.append(np.full(len(r), -1))
+    lines = np.concatenate(parts)
+    own = np.concatenate(owner)
+    if joints:
+        corners = D.buffer(eps, join_style="mitre") if kind == "trigon" else None
+        cont = _continuations(lines, own, joints, L, size, corners)
+        lines = np.concatenate([lines, np.array(cont, dtype=object)])
+    return lines
+
+
 def tessellate(region, edge_length, *, iterations=100, seed=1, joints=(), kind="voronoi",
                tess_region=None, detail_region=None, outer_edge_length=None,
                merge_fraction=MERGE_FRACTION, sliver_fraction=SLIVER_FRACTION) -> Tessellation:
@@ -297,14 +375,8 @@ def tessellate(region, edge_length, *, iterations=100, seed=1, joints=(), kind="
     x0, y0, x1, y1 = reg.bounds
     size = max(x1 - x0, y1 - y0)
     eps = REL_EPS * size
-    try:
-        L = float(edge_length)
-    except (TypeError, ValueError):
-        raise DfemInputError("tessellation.edge_length", edge_length, "must be a number") from None
     small = min(x1 - x0, y1 - y0)
-    if isinstance(edge_length, bool) or not (math.isfinite(L) and 0.0 < L <= small):
-        raise DfemInputError("tessellation.edge_length", edge_length,
-                             f"must be > 0 and <= {small:g} (smaller side of the specimen)")
+    L = _edge_length(edge_length, small)
     iterations = _int(iterations, "tessellation.iterations", 0, "must be an integer >= 0")
     seed = _int(seed, "tessellation.seed", 0, "must be an integer >= 0")
     if kind not in ("voronoi", "trigon", "none"):
@@ -312,45 +384,15 @@ def tessellate(region, edge_length, *, iterations=100, seed=1, joints=(), kind="
     mf = _fraction(merge_fraction, "tessellation.merge_fraction", 0.5)
     sf = _fraction(sliver_fraction, "tessellation.sliver_fraction", 1.0)
     joints = _check_joints(list(joints), reg, eps)
-    D = reg
-    if tess_region is not None and kind != "none":
-        _, T = as_region(tess_region, key="tessellation.region")
-        D = shapely.intersection(reg, T)
-        if D.geom_type != "Polygon" or D.area <= 1e-9 * reg.area or len(D.interiors):
-            raise DfemInputError("tessellation.region", np.asarray(T.exterior.coords).tolist(),
-                                 "must overlap the specimen in one simple piece of area > 0")
-        D = shapely.Polygon(as_region(D)[0])
+    D = reg if tess_region is None or kind == "none" else _tess_domain(reg, tess_region)
     cell = TRIANGLE_AREA if kind == "trigon" else HEX_AREA
     if reg.area > MAX_BLOCKS * cell * L * L:  # (no division: L * L may underflow to 0)
         raise DfemInputError("tessellation.edge_length", edge_length,
                              f"too small: more than {MAX_BLOCKS} blocks")
     rng = np.random.default_rng(seed)
-    parts = [_segments(reg_xy)]
-    owner = [np.full(len(reg_xy), -1)]
-    if D is not reg:
-        dl = _segments(np.asarray(D.exterior.coords)[:-1])
-        parts.append(dl)
-        owner.append(np.full(len(dl), -1))
-    if joints:
-        parts.append(shapely.linestrings([[js.start, js.end] for js in joints]))
-        owner.append(np.arange(len(joints)))
-    if kind == "voronoi":
-        P, nfixed = _generators(D, L, joints, rng, eps)
-        P = _lloyd(P, nfixed, D, iterations, L)
-        r = _ridges(P, D, L, joints)
-        parts.append(r)
-        owner.append(np.full(len(r), -1))
-    elif kind == "trigon":
-        r = trigon_lines(D, joints, L, rng, eps)
-        parts.append(r)
-        owner.append(np.full(len(r), -1))
+    lines = _cut_lines(reg_xy, reg, D, joints, kind, L, iterations, rng, eps, size)
+    if kind == "trigon":
         mf = sf = 0.0  # the blocks stay triangles: their quality is set by construction
-    lines = np.concatenate(parts)
-    own = np.concatenate(owner)
-    if joints:
-        corners = D.buffer(eps, join_style="mitre") if kind == "trigon" else None
-        cont = _continuations(lines, own, joints, L, size, corners)
-        lines = np.concatenate([lines, np.array(cont, dtype=object)])
     verts, faces = _faces(lines, reg, L, eps, size)
     sub = Subdivision(verts, faces, reg_xy, joints, L, eps)
     if mf > 0:
@@ -358,23 +400,6 @@ def tessellate(region, edge_length, *, iterations=100, seed=1, joints=(), kind="
     if sf > 0:
         sub.merge_slivers(sf * L * L, sf * L)
     if detail_region is not None and kind != "none":
-        fids = sorted(sub.faces)
-        reach = reaches_into([sub.xy[sub.faces[f]] for f in fids], detail_region)
-        out = [f for f, r in zip(fids, reach, strict=True) if not r]
-        groups = None
-        if outer_edge_length is not None:
-            Lc = float(outer_edge_length)
-            if not (math.isfinite(Lc) and L <= Lc <= small):
-                raise DfemInputError("tessellation.outer_edge_length", outer_edge_length,
-                                     f"must be >= tessellation.edge_length = {L:g} m and <= "
-                                     f"{small:g} m (smaller side of the specimen)")
-            # an independent stream of the same seed: the fine blocks stay those of the
-            # full tessellation
-            crng = np.random.default_rng([seed, 1])
-            C, cfixed = _generators(reg, Lc, [], crng, eps)
-            C = _lloyd(C, cfixed, reg, iterations, Lc)
-            cent = np.array([sub.xy[sub.faces[f]].mean(axis=0) for f in out]).reshape(-1, 2)
-            near = cKDTree(C).query(cent)[1]
-            groups = {f: int(g) for f, g in zip(out, near, strict=True)}
-        sub.merge_outside(out, groups)
+        _merge_outside_detail(sub, detail_region, outer_edge_length, reg, L, small, seed,
+                              iterations, eps)
     return sub.to_tessellation(reg_xy, joints, seed, L)

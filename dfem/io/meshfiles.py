@@ -176,6 +176,19 @@ def _blocks_from_triangles(x, tri, zb):
     return node_block, block_node_start, block_zone_start, loops
 
 
+def _partner(tree, x, node_block, nodes, blk):
+    """Coincident copy of each node in another block that also holds the next node."""
+    out = np.full(len(nodes), -1, dtype=np.int64)
+    for k, (a0, a1) in enumerate(nodes):
+        c0 = [i for i in tree.query_ball_point(x[a0], 0.0) if node_block[i] != blk[k]]
+        c1 = {node_block[i]: i for i in tree.query_ball_point(x[a1], 0.0)}
+        for i in c0:
+            if node_block[i] in c1:
+                out[k] = i
+                break
+    return out
+
+
 def _from_msh_groups(m) -> BlockMesh:
     from scipy.spatial import cKDTree
 
@@ -198,18 +211,6 @@ def _from_msh_groups(m) -> BlockMesh:
     node_block, bns, bzs, loops = _blocks_from_triangles(x, tri, zb)
     tree = cKDTree(x)
 
-    def partner(nodes, blk):
-        """Coincident copy of each node in another block that also holds the next node."""
-        out = np.full(len(nodes), -1, dtype=np.int64)
-        for k, (a0, a1) in enumerate(nodes):
-            c0 = [i for i in tree.query_ball_point(x[a0], 0.0) if node_block[i] != blk[k]]
-            c1 = {node_block[i]: i for i in tree.query_ball_point(x[a1], 0.0)}
-            for i in c0:
-                if node_block[i] in c1:
-                    out[k] = i
-                    break
-        return out
-
     a_nodes, kinds, joints = [], [], []
     for name in sorted(segs, key=lambda s: (s != "flaw", s)):
         if name == "flaw" or name.startswith("joint "):
@@ -219,7 +220,7 @@ def _from_msh_groups(m) -> BlockMesh:
             joints.append(np.full(len(s), int(name.split()[1]) if name != "flaw" else -1))
     a = np.vstack(a_nodes) if a_nodes else np.zeros((0, 2), dtype=np.int64)
     blk_a = node_block[a[:, 0]]
-    b0 = partner(a, blk_a)
+    b0 = _partner(tree, x, node_block, a, blk_a)
     b1 = np.array(
         [
             next(i for i in tree.query_ball_point(x[a1], 0.0) if node_block[i] == node_block[p])

@@ -292,26 +292,14 @@ def run_lab(
     """
     from dfem.mechanics.contact.driver import run_with_contacts
 
-    if outdir is not None:
-        from dfem.io.history import HistoryWriter
-
     scene = lab.scene
     every = scene.output.history_every
-    hist = None
     restored = None
     if resume is not None:
         from dfem.io.checkpoint import restore_checkpoint
 
         restored = restore_checkpoint(lab, *resume, frames=frames)
-    if outdir is not None:
-        path = Path(outdir) / "history.csv"
-        if restored is not None:  # the rows up to the checkpoint, then continue the file
-            from dfem.io.results import atomic_target
-
-            with atomic_target(path) as tmp, HistoryWriter(tmp, lab.columns) as w:
-                for r in restored["rows"]:
-                    w.write(r)
-        hist = HistoryWriter(path, lab.columns, append=restored is not None)
+    hist = _open_history(lab, outdir, restored)
     rows: list[dict] = []
     lab.info.setdefault("contacts_at_start", int(lab.contacts.count))
     bar = _progress(progress, lab.max_steps, scene.title or scene.test.kind)
@@ -320,16 +308,7 @@ def run_lab(
     _warm_up(lab)  # JIT compilation (or loading the on-disk cache) out of the timed loop
     try:
         if restored is None:
-            t0 = time.perf_counter()
-            if lab.prepare is not None:
-                _record_warnings(lab, lab.prepare(lab.state))
-            loop += time.perf_counter() - t0
-            lab.info["prepare_steps"] = int(lab.state.step)
-            end = lab.state.step + lab.max_steps
-            row = lab.measure(lab.state)
-            rows.append(row)
-            if hist:
-                hist.write(row)
+            rows, end, loop = _prepare(lab, hist)
         else:
             rows = restored["rows"]
             end = restored["loop_end"]
@@ -366,6 +345,44 @@ def run_lab(
             frames.flush()  # a frame still being written on its thread is finished
     if frames is not None:
         frames.write_final(lab.model, lab.state, lab.contacts)
+    return _result(lab, rows, loop)
+
+
+def _prepare(lab: LabTest, hist) -> tuple[list[dict], int, float]:
+    """The template's ``prepare`` (consolidation, isotropic stage) and the first history
+    row; returns (rows, the last step of the loading, the time prepare took [s])."""
+    t0 = time.perf_counter()
+    if lab.prepare is not None:
+        _record_warnings(lab, lab.prepare(lab.state))
+    loop = 0.0 + (time.perf_counter() - t0)
+    lab.info["prepare_steps"] = int(lab.state.step)
+    end = lab.state.step + lab.max_steps
+    row = lab.measure(lab.state)
+    if hist:
+        hist.write(row)
+    return [row], end, loop
+
+
+def _open_history(lab: LabTest, outdir, restored):
+    """The ``history.csv`` writer of ``outdir`` (None without one); after a resume the
+    file is cut back to the checkpoint's rows and continued."""
+    if outdir is None:
+        return None
+    from dfem.io.history import HistoryWriter
+
+    path = Path(outdir) / "history.csv"
+    if restored is not None:  # the rows up to the checkpoint, then continue the file
+        from dfem.io.results import atomic_target
+
+        with atomic_target(path) as tmp, HistoryWriter(tmp, lab.columns) as w:
+            for r in restored["rows"]:
+                w.write(r)
+    return HistoryWriter(path, lab.columns, append=restored is not None)
+
+
+def _result(lab: LabTest, rows: list[dict], loop: float) -> dict:
+    """The result dictionary: the summary head, the cycles and loop time, the cracks, the
+    energy balance, the template's result and the lab's info."""
     res = lab.summary_head()
     en = lab.solver.energy()
     res.update(

@@ -94,23 +94,44 @@ def _side_segments(b, W: float, H: float, side: str) -> np.ndarray:
 
 
 def build(scene: Scene) -> LabTest:
-    sp, t = scene.specimen, scene.test
-    if sp.shape != "rectangle":
-        raise DfemInputError("specimen.shape", sp.shape, 'the biaxial test needs a "rectangle"')
-    W, H = sp.width, sp.height
-    v = t.platen_velocity
-    va = max(t.approach_velocity or v, v)  # as the UCS (ucs.build)
-    s3 = float(t.confining_stress)
-    confined = s3 > 0.0
-    pt = 0.1 * H
+    """The biaxial test of ``scene``, in named steps (:class:`Biaxial`): the specimen, the
+    platens and confinement, the contacts (with the model), the isotropic stage, the
+    histories and the stop rule."""
+    bx = Biaxial(scene)
+    bx.build_model()
+    return bx.lab_test()
 
-    def add_platens(b, meshed):
+
+class Biaxial:
+    """A biaxial test being built: read the scene (``__init__``), :meth:`build_model`,
+    then :meth:`lab_test`."""
+
+    def __init__(self, scene: Scene):
+        """The specimen and the loading."""
+        self.scene = scene
+        sp, t = scene.specimen, scene.test
+        self.t = t
+        if sp.shape != "rectangle":
+            raise DfemInputError("specimen.shape", sp.shape,
+                                 'the biaxial test needs a "rectangle"')
+        self.W, self.H = sp.width, sp.height
+        self.v = t.platen_velocity
+        self.va = max(t.approach_velocity or self.v, self.v)  # as the UCS (ucs.build)
+        self.s3 = float(t.confining_stress)
+        self.confined = self.s3 > 0.0
+        self.pt = 0.1 * self.H
+
+    # ------------------------------------------------------------------ platens
+    def add_platens(self, b, meshed) -> dict:
+        """Rigid end platens (the bottom fixed) and, confined, the side pressure and the
+        top platen's servo: ``build_common``'s ``add_bodies``."""
+        W, H, pt, s3 = self.W, self.H, self.pt, self.s3
         x0, x1 = -0.25 * W, 1.25 * W
-        rho = scene.rock.density
+        rho = self.scene.rock.density
         bottom = b.add_rigid(rect(x0, -pt, x1, 0.0), density=rho)
         top = b.add_rigid(rect(x0, H, x1, H + pt), density=rho)
         b.fix_body(bottom)
-        if confined:
+        if self.confined:
             # isotropic stage first: the platen holds sigma_3 on the ends (prepare ramps
             # its target with the side pressure), then moves at the approach velocity
             b.set_body_velocity(top, x=0.0, r=0.0)
@@ -118,70 +139,123 @@ def build(scene: Scene) -> LabTest:
             for side in ("left", "right"):
                 b.apply_pressure(_side_segments(b, W, H, side), s3)
         else:
-            b.set_body_velocity(top, x=0.0, y=-va, r=0.0)
+            b.set_body_velocity(top, x=0.0, y=-self.va, r=0.0)
         return {"bottom": bottom, "top": top}
 
-    meshed, model, solver, contacts, state, bodies, t_setup = build_common(
-        scene, add_platens, **platen_contacts(scene)
-    )
-    top = bodies["top"]
-    right = np.unique(model.boundary_segments(1))
-    left = np.unique(model.boundary_segments(3))
-    x0 = model.node_x0
-    y_top0 = float(state.body_q[top, 1])
-    zarea = np.asarray(model.zone_area)
-    from dfem.meshing.fem import zone_stress
+    # ------------------------------------------------------------------ contacts
+    def build_model(self) -> None:
+        """Specimen and platens into a model, its solver and contacts."""
+        scene = self.scene
+        (self.meshed, self.model, self.solver, self.contacts, self.state, self.bodies,
+         self.t_setup) = build_common(scene, self.add_platens, **platen_contacts(scene))
+        model = self.model
+        self.top = self.bodies["top"]
+        self.right = np.unique(model.boundary_segments(1))
+        self.left = np.unique(model.boundary_segments(3))
+        self.x0 = model.node_x0
+        self.y_top0 = float(self.state.body_q[self.top, 1])
+        self.zarea = np.asarray(model.zone_area)
+        # the zero of the axial stage's strains (reset by prepare); iso_* are the isotropic
+        # stage's strains from the reference configuration
+        self.ref = {"y0": self.y_top0, "dw0": 0.0, "iso_axial_strain": 0.0,
+                    "iso_lateral_strain": 0.0}
+        self.post_peak = post_peak_stop("deviatoric_stress", stop_fraction(self.t))
+        t = self.t
+        self.e_max = MAX_AXIAL_STRAIN if t.max_axial_strain is None else float(
+            t.max_axial_strain)
 
-    def width_change(st) -> float:
-        ux = st.node_x[:, 0] - x0[:, 0]
-        return float(ux[right].mean() - ux[left].mean())
+    # ------------------------------------------------------------------ histories
+    def width_change(self, st) -> float:
+        ux = st.node_x[:, 0] - self.x0[:, 0]
+        return float(ux[self.right].mean() - ux[self.left].mean())
 
-    # the zero of the axial stage's strains (reset by prepare); iso_* are the isotropic
-    # stage's strains from the reference configuration
-    ref = {"y0": y_top0, "dw0": 0.0, "iso_axial_strain": 0.0, "iso_lateral_strain": 0.0}
+    def lateral_stress(self, st) -> float:
+        from dfem.meshing.fem import zone_stress
 
-    def lateral_stress(st) -> float:
+        model, zarea = self.model, self.zarea
         s = zone_stress(st.node_x, model.zone_nodes, model.zone_dndx, model.zone_lam,
                         model.zone_mu)
         return float(-(s[:, 0] * zarea).sum() / zarea.sum())
 
-    def measure(st):
-        row = common_row(st, solver, contacts)
+    def measure(self, st) -> dict:
+        row = common_row(st, self.solver, self.contacts)
+        W, H, top, ref = self.W, self.H, self.top, self.ref
         sa = float(st.body_f[top, 1]) / W
         ea = (ref["y0"] - float(st.body_q[top, 1])) / H
-        el = (width_change(st) - ref["dw0"]) / W
+        el = (self.width_change(st) - ref["dw0"]) / W
         row.update(
             {
                 "axial_strain": ea,
                 "axial_stress": sa,
                 "lateral_strain": el,
-                "deviatoric_stress": sa - s3,
+                "deviatoric_stress": sa - self.s3,
                 "volumetric_strain": ea - el,
-                "lateral_stress": lateral_stress(st),
+                "lateral_stress": self.lateral_stress(st),
             }
         )
         return row
 
-    def prepare(st):
+    # ------------------------------------------------------------------ isotropic stage
+    def prepare(self, st) -> list[str]:
         """The isotropic stage: sigma_3 on the sides and the ends, ramped, then settled;
         then the platen is switched from its servo to the approach velocity."""
+        n_ramp = self.ramp(st)
+        done, moves, y_last, w_last = self.settle(st, n_ramp)
+        ref, solver, top, H, W = self.ref, self.solver, self.top, self.H, self.W
+        ref["isotropic_settled"] = bool(done)
+        ref["y0"] = y_last
+        ref["dw0"] = w_last
+        ref["iso_axial_strain"] = (self.y_top0 - y_last) / H
+        ref["iso_lateral_strain"] = w_last / W
+        m = solver.model
+        mode = np.array(m.body_mode)
+        vp = np.array(m.body_vpres)
+        mode[top, 1] = 1
+        vp[top, 1] = -self.va
+        solver.model = m.with_controls(body_mode=mode, body_vpres=vp)
+        if done:
+            return []
+        s3 = self.s3
+        return [
+            f"test.confining_stress = {s3:g} Pa: the isotropic stage did not settle within"
+            f" {CONSOLIDATION_MAX_STEPS} steps (platen stress"
+            f" {float(st.body_f[top, 1]) / W:.4g} Pa; over the last {CHUNK} steps the platen"
+            f" moved {moves[0]:.3g} m and the width changed {moves[1]:.3g} m, against"
+            f" {abs(y_last - self.y_top0):.3g} m and {abs(w_last):.3g} m so far; settled:"
+            f" under {100 * CONSOLIDATION_TOL:g} % of them); the axial loading started"
+            " anyway, so its strains include the isotropic stage's motion. The specimen may"
+            " be failing under the confinement alone: check its strength"
+        ]
+
+    def ramp(self, st) -> int:
+        """sigma_3 on the sides and the ends in RAMP_STEPS / CHUNK equal increments;
+        returns the number of increments."""
         from dfem.mechanics.contact.driver import run_with_contacts
 
+        solver = self.solver
         m0 = solver.model
-        target = -s3 * W  # signed as servo_body makes it: push x stress x area
+        target = -self.s3 * self.W  # signed as servo_body makes it: push x stress x area
         n_ramp = int(np.ceil(RAMP_STEPS / CHUNK))
         for i in range(n_ramp):
             f = (i + 1) / n_ramp
             solver.model = solver.model.with_controls(seg_pressure=f * m0.seg_pressure)
-            solver.set_servo_target(top, f * target)
-            run_with_contacts(solver, st, contacts, CHUNK, chunk=CHUNK)
-        y_start, w_start = y_top0, 0.0
-        y_last, w_last = float(st.body_q[top, 1]), width_change(st)
+            solver.set_servo_target(self.top, f * target)
+            run_with_contacts(solver, st, self.contacts, CHUNK, chunk=CHUNK)
+        return n_ramp
+
+    def settle(self, st, n_ramp: int) -> tuple[bool, tuple, float, float]:
+        """Run until the platen and the width stop moving and the platen holds sigma_3;
+        returns (settled, the last chunk's movements, platen height, width change)."""
+        from dfem.mechanics.contact.driver import run_with_contacts
+
+        top, W, s3 = self.top, self.W, self.s3
+        y_start, w_start = self.y_top0, 0.0
+        y_last, w_last = float(st.body_q[top, 1]), self.width_change(st)
         done = False
         moves = (0.0, 0.0)
         for _ in range((CONSOLIDATION_MAX_STEPS - n_ramp * CHUNK) // CHUNK):
-            run_with_contacts(solver, st, contacts, CHUNK, chunk=CHUNK)
-            y, w = float(st.body_q[top, 1]), width_change(st)
+            run_with_contacts(self.solver, st, self.contacts, CHUNK, chunk=CHUNK)
+            y, w = float(st.body_q[top, 1]), self.width_change(st)
             moves = (abs(y - y_last), abs(w - w_last))
             done = (moves[0] <= CONSOLIDATION_TOL * abs(y - y_start)
                     and moves[1] <= CONSOLIDATION_TOL * abs(w - w_start)
@@ -189,39 +263,16 @@ def build(scene: Scene) -> LabTest:
             y_last, w_last = y, w
             if done:
                 break
-        ref["isotropic_settled"] = bool(done)
-        ref["y0"] = y_last
-        ref["dw0"] = w_last
-        ref["iso_axial_strain"] = (y_top0 - y_last) / H
-        ref["iso_lateral_strain"] = w_last / W
-        m = solver.model
-        mode = np.array(m.body_mode)
-        vp = np.array(m.body_vpres)
-        mode[top, 1] = 1
-        vp[top, 1] = -va
-        solver.model = m.with_controls(body_mode=mode, body_vpres=vp)
-        if done:
-            return []
-        return [
-            f"test.confining_stress = {s3:g} Pa: the isotropic stage did not settle within"
-            f" {CONSOLIDATION_MAX_STEPS} steps (platen stress"
-            f" {float(st.body_f[top, 1]) / W:.4g} Pa; over the last {CHUNK} steps the platen"
-            f" moved {moves[0]:.3g} m and the width changed {moves[1]:.3g} m, against"
-            f" {abs(y_last - y_start):.3g} m and {abs(w_last):.3g} m so far; settled: under"
-            f" {100 * CONSOLIDATION_TOL:g} % of them); the axial loading started anyway, so"
-            " its strains include the isotropic stage's motion. The specimen may be failing"
-            " under the confinement alone: check its strength"
-        ]
+        return done, moves, y_last, w_last
 
-    post_peak = post_peak_stop("deviatoric_stress", stop_fraction(t))
-    e_max = MAX_AXIAL_STRAIN if t.max_axial_strain is None else float(t.max_axial_strain)
-
-    def stop(rows):
+    # ------------------------------------------------------------------ stop and result
+    def stop(self, rows) -> bool:
         # the strain cap holds whether or not the scene set it: the step bound below
         # assumes the loading velocity throughout, and an approach stage runs further
-        return post_peak(rows) or rows[-1]["axial_strain"] >= e_max
+        return self.post_peak(rows) or rows[-1]["axial_strain"] >= self.e_max
 
-    def result(rows):
+    def result(self, rows) -> dict:
+        s3, ref = self.s3, self.ref
         e = np.array([r["axial_strain"] for r in rows])
         s = np.array([r["axial_stress"] for r in rows])
         q = s - s3
@@ -245,37 +296,39 @@ def build(scene: Scene) -> LabTest:
             # stop_post_peak x the peak deviator (+ sigma_3); a lower stop_post_peak lets
             # the curve go on towards the residual strength
             "residual_axial_stress": float(s[-1]),
-            "approach_end_strain": _strain_at_step(rows, stage.get("approach_end_step")),
+            "approach_end_strain": _strain_at_step(rows, ref.get("approach_end_step")),
             "isotropic_axial_strain": float(ref["iso_axial_strain"]),
             "isotropic_lateral_strain": float(ref["iso_lateral_strain"]),
             "isotropic_settled": bool(ref.get("isotropic_settled", True)),
         }
 
-    stage: dict = ref
-    control = None
-    if va != v:
-        control = approach_control(solver, contacts, top, 1, -va, -v, stage)
-    # at v all the way: a bound (an approach stage ends sooner); with max_axial_strain the
-    # stop rule ends the run there
-    max_steps = int(np.ceil(e_max * H / v / solver.dt))
-    return LabTest(
-        scene=scene,
-        meshed=meshed,
-        model=model,
-        solver=solver,
-        contacts=contacts,
-        state=state,
-        measure=measure,
-        stop=stop,
-        result=result,
-        columns=history_columns(["axial_strain", "axial_stress", "lateral_strain",
-                                 "deviatoric_stress", "volumetric_strain",
-                                 "lateral_stress"]),
-        max_steps=max_steps,
-        loading_velocity=v,
-        setup_time_s=t_setup,
-        info={"platen_friction_angle": t.platen_friction_angle, "approach_velocity": va},
-        prepare=prepare if confined else None,
-        control=control,
-        stage=stage,
-    )
+    def lab_test(self) -> LabTest:
+        t, v, va, solver = self.t, self.v, self.va, self.solver
+        stage: dict = self.ref
+        control = None
+        if va != v:
+            control = approach_control(solver, self.contacts, self.top, 1, -va, -v, stage)
+        # at v all the way: a bound (an approach stage ends sooner); with max_axial_strain
+        # the stop rule ends the run there
+        max_steps = int(np.ceil(self.e_max * self.H / v / solver.dt))
+        return LabTest(
+            scene=self.scene,
+            meshed=self.meshed,
+            model=self.model,
+            solver=solver,
+            contacts=self.contacts,
+            state=self.state,
+            measure=self.measure,
+            stop=self.stop,
+            result=self.result,
+            columns=history_columns(["axial_strain", "axial_stress", "lateral_strain",
+                                     "deviatoric_stress", "volumetric_strain",
+                                     "lateral_stress"]),
+            max_steps=max_steps,
+            loading_velocity=v,
+            setup_time_s=self.t_setup,
+            info={"platen_friction_angle": t.platen_friction_angle, "approach_velocity": va},
+            prepare=self.prepare if self.confined else None,
+            control=control,
+            stage=stage,
+        )

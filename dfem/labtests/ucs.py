@@ -86,29 +86,6 @@ def build(scene: Scene) -> LabTest:
 
     stop = post_peak_stop("axial_stress", frac)
 
-    def result(rows):
-        e = np.array([r["axial_strain"] for r in rows])
-        s = np.array([r["axial_stress"] for r in rows])
-        lat = np.array([r["lateral_strain"] for r in rows])
-        ip = peak_index(s)
-        peak = float(s[ip])
-        E = secant_modulus(e, s, peak)
-        # Poisson's ratio: lateral over axial strain on the same 25-50 % pre-peak window
-        sel = (s >= 0.25 * peak) & (s <= 0.5 * peak) & (np.arange(len(s)) <= ip)
-        if np.count_nonzero(sel) >= 2:
-            nu = float(np.polyfit(e[sel], lat[sel], 1)[0])
-        else:
-            nu = float("nan")
-        return {
-            "ucs": peak,
-            "young_modulus": E,
-            "poisson_ratio": nu,
-            "axial_strain_at_peak": float(e[ip]),
-            "peak_reached": bool(ip < len(s) - 1),
-            # where the approach stage ended (the first flaw failed; None without one)
-            "approach_end_strain": _strain_at_step(rows, stage.get("approach_end_step")),
-        }
-
     stage: dict = {}
     control = None
     if va != v:
@@ -124,7 +101,7 @@ def build(scene: Scene) -> LabTest:
         state=state,
         measure=measure,
         stop=stop,
-        result=result,
+        result=lambda rows: _result(rows, stage),
         columns=history_columns(["axial_strain", "axial_stress", "lateral_strain"]),
         max_steps=max_steps,
         loading_velocity=v,
@@ -134,6 +111,31 @@ def build(scene: Scene) -> LabTest:
         control=control,
         stage=stage,
     )
+
+
+def _result(rows, stage: dict) -> dict:
+    """The UCS, the moduli and where the approach stage ended, from the history rows."""
+    e = np.array([r["axial_strain"] for r in rows])
+    s = np.array([r["axial_stress"] for r in rows])
+    lat = np.array([r["lateral_strain"] for r in rows])
+    ip = peak_index(s)
+    peak = float(s[ip])
+    E = secant_modulus(e, s, peak)
+    # Poisson's ratio: lateral over axial strain on the same 25-50 % pre-peak window
+    sel = (s >= 0.25 * peak) & (s <= 0.5 * peak) & (np.arange(len(s)) <= ip)
+    if np.count_nonzero(sel) >= 2:
+        nu = float(np.polyfit(e[sel], lat[sel], 1)[0])
+    else:
+        nu = float("nan")
+    return {
+        "ucs": peak,
+        "young_modulus": E,
+        "poisson_ratio": nu,
+        "axial_strain_at_peak": float(e[ip]),
+        "peak_reached": bool(ip < len(s) - 1),
+        # where the approach stage ended (the first flaw failed; None without one)
+        "approach_end_strain": _strain_at_step(rows, stage.get("approach_end_step")),
+    }
 
 
 def _strain_at_step(rows, step):

@@ -20,9 +20,10 @@ def node_zone_csr(node_count, zone_nodes):
     return np.cumsum(ptr), order
 
 
-def finalize(bld) -> Model:
-    n_def = bld._n_def
-    # ---------------- deformable part
+def _gather_meshes(bld):
+    """Per added BlockMesh (in add order): node positions, zones (model numbering), zone
+    density, Lame constants and Young's modulus, block loops and ranges, boundary
+    segments: lists to concatenate."""
     xs, zs, dens, lam, mu, young, loops = [], [], [], [], [], [], []
     bns, bzs, bnd, bedge = [0], [0], [], []
     for mesh, mats, off in bld._meshes:
@@ -38,6 +39,55 @@ def finalize(bld) -> Model:
         loops.extend(np.asarray(lp, np.int64) + off for lp in mesh.block_loops)
         bnd.append(mesh.bnd_nodes + off)
         bedge.append(mesh.bnd_edge)
+    return xs, zs, dens, lam, mu, young, loops, bns, bzs, bnd, bedge
+
+
+def _node_loads(bld, n_def: int, node_x0, node_mass, resolve):
+    """Prescribed velocities, static forces (point loads, tractions, gravity) and follower
+    pressure segments of the nodes."""
+    n = len(node_x0)
+    node_mode = np.zeros((n_def, 2), np.int8)
+    node_vpres = np.zeros((n_def, 2))
+    for idx, d, val in bld._node_mode:
+        node_mode[idx, d] = 1
+        node_vpres[idx, d] = val
+    node_fe = np.zeros((n, 2))
+    for nodes, f in bld._node_force:
+        node_fe[resolve(nodes) if hasattr(nodes, "body") else nodes] += f
+    for segs, t in bld._tractions:
+        node_fe += segment_forces(node_x0, segs, t)
+    node_fe[:n_def] += node_mass[:, None] * bld._gravity[None, :]
+    seg_nodes = (np.vstack([s for s, _ in bld._pressures]) if bld._pressures
+                 else np.zeros((0, 2), np.int64))
+    seg_pressure = (np.concatenate([np.full(len(s), p) for s, p in bld._pressures])
+                    if bld._pressures else np.zeros(0))
+    return node_mode, node_vpres, node_fe, seg_nodes, seg_pressure
+
+
+def _springs(bld, node_x0, resolve):
+    """The springs' end nodes, stiffnesses, rest vectors and anchors (lists)."""
+    sa, sb, sk, srest, sanc = [], [], [], [], []
+    for a, b, k, anchor in bld._springs:
+        ia, ib = resolve(a), resolve(b)
+        require(ia >= 0, "spring.a", a, "a node index or RigidPoint (not None)")
+        if ib < 0:
+            anc = node_x0[ia] if anchor is None else anchor
+            rest = anc - node_x0[ia]
+        else:
+            anc = np.zeros(2)
+            rest = node_x0[ib] - node_x0[ia]
+        sa.append(ia)
+        sb.append(ib)
+        sk.append(k)
+        srest.append(rest)
+        sanc.append(anc)
+    return sa, sb, sk, srest, sanc
+
+
+def finalize(bld) -> Model:
+    n_def = bld._n_def
+    # ---------------- deformable part
+    xs, zs, dens, lam, mu, young, loops, bns, bzs, bnd, bedge = _gather_meshes(bld)
     def cat(a, shape, dt=float):
         return (np.concatenate(a) if a else np.zeros(shape, dt))
     node_x_def = cat(xs, (0, 2))
@@ -70,7 +120,6 @@ def finalize(bld) -> Model:
     body_of_slave = np.repeat(np.arange(nr), np.diff(body_node_ptr))
     slave_r = slave_x - body_q0[body_of_slave, :2] if nr else np.zeros((0, 2))
     node_x0 = np.vstack([node_x_def, slave_x])
-    n = len(node_x0)
 
     def resolve(ref):
         if ref is None:
@@ -80,39 +129,9 @@ def finalize(bld) -> Model:
         require(0 <= int(ref) < n_def, "spring.node", ref, f"a node index in [0, {n_def})")
         return int(ref)
 
-    # ---------------- node controls and loads
-    node_mode = np.zeros((n_def, 2), np.int8)
-    node_vpres = np.zeros((n_def, 2))
-    for idx, d, val in bld._node_mode:
-        node_mode[idx, d] = 1
-        node_vpres[idx, d] = val
-    node_fe = np.zeros((n, 2))
-    for nodes, f in bld._node_force:
-        node_fe[resolve(nodes) if hasattr(nodes, "body") else nodes] += f
-    for segs, t in bld._tractions:
-        node_fe += segment_forces(node_x0, segs, t)
-    node_fe[:n_def] += node_mass[:, None] * bld._gravity[None, :]
-    seg_nodes = (np.vstack([s for s, _ in bld._pressures]) if bld._pressures
-                 else np.zeros((0, 2), np.int64))
-    seg_pressure = (np.concatenate([np.full(len(s), p) for s, p in bld._pressures])
-                    if bld._pressures else np.zeros(0))
-
-    # ---------------- springs
-    sa, sb, sk, srest, sanc = [], [], [], [], []
-    for a, b, k, anchor in bld._springs:
-        ia, ib = resolve(a), resolve(b)
-        require(ia >= 0, "spring.a", a, "a node index or RigidPoint (not None)")
-        if ib < 0:
-            anc = node_x0[ia] if anchor is None else anchor
-            rest = anc - node_x0[ia]
-        else:
-            anc = np.zeros(2)
-            rest = node_x0[ib] - node_x0[ia]
-        sa.append(ia)
-        sb.append(ib)
-        sk.append(k)
-        srest.append(rest)
-        sanc.append(anc)
+    node_mode, node_vpres, node_fe, seg_nodes, seg_pressure = _node_loads(
+        bld, n_def, node_x0, node_mass, resolve)
+    sa, sb, sk, srest, sanc = _springs(bld, node_x0, resolve)
 
     body_fe = np.array([b.force for b in bodies]).reshape(nr, 3)
     body_mass = np.array([b.mass for b in bodies])

@@ -58,6 +58,79 @@ def eq7_normal_stiffness(young_modulus, poisson_ratio, dzmin, factor: float = 1.
     return factor * (K + 4.0 * G / 3.0) / np.asarray(dzmin, dtype=np.float64)
 
 
+def _corner_sizes(tess, zone_size, span, block_zone_size, block_key, vertex_zone_floor):
+    """gmsh's target size at every tessellation corner and the largest size [m] (see
+    :func:`mesh_tessellation`)."""
+    point_size = np.full(len(tess.vertices), zone_size)
+    size_max = zone_size
+    if block_zone_size is not None:
+        bs = np.asarray(block_zone_size, dtype=np.float64)
+        if bs.shape != (len(tess.blocks),):
+            raise DfemInputError(
+                block_key, bs.shape, f"needs one size per block ({len(tess.blocks)})"
+            )
+        bad = ~np.isfinite(bs) | (bs <= 0.0) | (bs > span)
+        if bad.any():
+            raise DfemInputError(
+                block_key, float(bs[bad][0]), f"must be a length in (0, {span:g}] m"
+            )
+        point_size = np.full(len(tess.vertices), np.inf)
+        for bi, poly in enumerate(tess.blocks):
+            idx = np.asarray(poly, dtype=np.int64)
+            point_size[idx] = np.minimum(point_size[idx], bs[bi])
+        size_max = float(bs.max())
+    if vertex_zone_floor is not None:
+        floor = np.asarray(vertex_zone_floor, dtype=np.float64)
+        if floor.shape != point_size.shape or not np.all(floor <= size_max * (1 + 1e-12)):
+            raise ValueError("vertex_zone_floor needs one size per vertex, at most the largest")
+        point_size = np.maximum(point_size, floor)
+    return point_size, size_max
+
+
+def _check_zone_count(tess, zone_size: float, key: str) -> None:
+    """DfemInputError when equilateral zones of ``zone_size`` would number more than
+    MAX_ZONES."""
+    r = np.asarray(tess.region, dtype=np.float64)
+    area = 0.5 * abs(
+        float(np.dot(r[:, 0], np.roll(r[:, 1], -1)) - np.dot(r[:, 1], np.roll(r[:, 0], -1)))
+    )
+    est = area / (0.25 * np.sqrt(3.0) * zone_size**2)  # equilateral triangles of that size
+    if est > MAX_ZONES:
+        raise DfemInputError(
+            key,
+            zone_size,
+            f"too small: about {est:.3g} zones, more than "
+            f"{MAX_ZONES:g} (use >= {np.sqrt(area / (0.433 * MAX_ZONES)):.3g} m)",
+        )
+
+
+def _read_mesh(gmsh, tess):
+    """gmsh's 2D mesh of the blocks: (points, per-block triangles, their block, the
+    (kind, joint) of every mesh edge on a tessellation edge)."""
+    tags, coords, _ = gmsh.model.mesh.getNodes()
+    order = np.argsort(tags)
+    tags = tags[order]
+    pts = coords.reshape(-1, 3)[order, :2]
+    tag_to_idx = np.full(int(tags.max()) + 1, -1, dtype=np.int64)
+    tag_to_idx[tags.astype(np.int64)] = np.arange(len(tags))
+    tris, tri_block = [], []
+    for bi in range(len(tess.blocks)):
+        et, _, en = gmsh.model.mesh.getElements(2, bi + 1)
+        if len(et) != 1 or et[0] != 2:
+            raise RuntimeError(f"gmsh did not mesh block {bi} into triangles")
+        t = tag_to_idx[np.asarray(en[0], dtype=np.int64)].reshape(-1, 3)
+        tris.append(t)
+        tri_block.append(np.full(len(t), bi, dtype=np.int64))
+    edge_kind = {}
+    for e in range(len(tess.edges)):
+        _, _, en = gmsh.model.mesh.getElements(1, e + 1)
+        seg = tag_to_idx[np.asarray(en[0], dtype=np.int64)].reshape(-1, 2)
+        info = (int(tess.edge_kind[e]), int(tess.edge_joint[e]))
+        for p, q in seg:
+            edge_kind[(min(p, q), max(p, q))] = info
+    return pts, tris, tri_block, edge_kind
+
+
 def mesh_tessellation(
     tess: Tessellation,
     zone_size: float,
@@ -87,41 +160,9 @@ def mesh_tessellation(
         raise DfemInputError(key, zone_size, "must be a positive length [m]")
     if zone_size > span:
         raise DfemInputError(key, zone_size, f"must not exceed the specimen size {span:g} m")
-    point_size = np.full(len(tess.vertices), zone_size)
-    size_max = zone_size
-    if block_zone_size is not None:
-        bs = np.asarray(block_zone_size, dtype=np.float64)
-        if bs.shape != (len(tess.blocks),):
-            raise DfemInputError(
-                block_key, bs.shape, f"needs one size per block ({len(tess.blocks)})"
-            )
-        bad = ~np.isfinite(bs) | (bs <= 0.0) | (bs > span)
-        if bad.any():
-            raise DfemInputError(
-                block_key, float(bs[bad][0]), f"must be a length in (0, {span:g}] m"
-            )
-        point_size = np.full(len(tess.vertices), np.inf)
-        for bi, poly in enumerate(tess.blocks):
-            idx = np.asarray(poly, dtype=np.int64)
-            point_size[idx] = np.minimum(point_size[idx], bs[bi])
-        size_max = float(bs.max())
-    if vertex_zone_floor is not None:
-        floor = np.asarray(vertex_zone_floor, dtype=np.float64)
-        if floor.shape != point_size.shape or not np.all(floor <= size_max * (1 + 1e-12)):
-            raise ValueError("vertex_zone_floor needs one size per vertex, at most the largest")
-        point_size = np.maximum(point_size, floor)
-    r = np.asarray(tess.region, dtype=np.float64)
-    area = 0.5 * abs(
-        float(np.dot(r[:, 0], np.roll(r[:, 1], -1)) - np.dot(r[:, 1], np.roll(r[:, 0], -1)))
-    )
-    est = area / (0.25 * np.sqrt(3.0) * zone_size**2)  # equilateral triangles of that size
-    if est > MAX_ZONES:
-        raise DfemInputError(
-            key,
-            zone_size,
-            f"too small: about {est:.3g} zones, more than "
-            f"{MAX_ZONES:g} (use >= {np.sqrt(area / (0.433 * MAX_ZONES)):.3g} m)",
-        )
+    point_size, size_max = _corner_sizes(tess, zone_size, span, block_zone_size, block_key,
+                                         vertex_zone_floor)
+    _check_zone_count(tess, zone_size, key)
     gmsh = gmsh_session()
     try:
         gmsh.model.add("dfem")
@@ -143,27 +184,7 @@ def mesh_tessellation(
         gmsh.option.setNumber("Mesh.MeshSizeMax", size_max)
         gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
         gmsh.model.mesh.generate(2)
-        tags, coords, _ = gmsh.model.mesh.getNodes()
-        order = np.argsort(tags)
-        tags = tags[order]
-        pts = coords.reshape(-1, 3)[order, :2]
-        tag_to_idx = np.full(int(tags.max()) + 1, -1, dtype=np.int64)
-        tag_to_idx[tags.astype(np.int64)] = np.arange(len(tags))
-        tris, tri_block = [], []
-        for bi in range(len(tess.blocks)):
-            et, _, en = gmsh.model.mesh.getElements(2, bi + 1)
-            if len(et) != 1 or et[0] != 2:
-                raise RuntimeError(f"gmsh did not mesh block {bi} into triangles")
-            t = tag_to_idx[np.asarray(en[0], dtype=np.int64)].reshape(-1, 3)
-            tris.append(t)
-            tri_block.append(np.full(len(t), bi, dtype=np.int64))
-        edge_kind = {}
-        for e in range(len(tess.edges)):
-            _, _, en = gmsh.model.mesh.getElements(1, e + 1)
-            seg = tag_to_idx[np.asarray(en[0], dtype=np.int64)].reshape(-1, 2)
-            info = (int(tess.edge_kind[e]), int(tess.edge_joint[e]))
-            for p, q in seg:
-                edge_kind[(min(p, q), max(p, q))] = info
+        pts, tris, tri_block, edge_kind = _read_mesh(gmsh, tess)
     finally:
         gmsh.finalize()
     pts = _snap_to_tessellation(pts, tess)
@@ -186,6 +207,63 @@ def _snap_to_tessellation(pts: np.ndarray, tess: Tessellation) -> np.ndarray:
     out = pts.copy()
     out[i[close]] = tess.vertices[close]
     return out
+
+
+def _oriented_by_block(points, tris, tri_block):
+    """The triangles counter-clockwise and sorted by block (stable), with the blocks
+    renumbered 0..nb-1: (tris, tri_block, twice the areas, the original labels)."""
+    tris = np.asarray(tris, dtype=np.int64).copy()
+    p = points[tris]
+    cross = (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 1, 1] - p[:, 0, 1]) * (
+        p[:, 2, 0] - p[:, 0, 0]
+    )
+    flip = cross < 0
+    tris[flip] = tris[flip][:, [0, 2, 1]]
+    labels, tri_block = np.unique(np.asarray(tri_block), return_inverse=True)
+    order = np.argsort(tri_block, kind="stable")
+    return tris[order], tri_block[order], np.abs(cross[order]), labels
+
+
+def _half_edges(tris, tri_block, n: int):
+    """Half-edges i->j of each triangle (CCW inside its block), grouped by mesh edge:
+    (he_i, he_j, he_tri, he_blk, lo, hi, the order that groups them, group starts, group
+    sizes). ValueError if an edge is shared by more than two triangles."""
+    he_i = tris[:, [0, 1, 2]].ravel()
+    he_j = tris[:, [1, 2, 0]].ravel()
+    he_tri = np.repeat(np.arange(len(tris)), 3)
+    he_blk = tri_block[he_tri]
+    lo, hi = np.minimum(he_i, he_j), np.maximum(he_i, he_j)
+    ekey = lo * n + hi
+    srt = np.lexsort((he_blk, ekey))
+    ekey_s = ekey[srt]
+    starts = np.flatnonzero(np.r_[True, ekey_s[1:] != ekey_s[:-1]])
+    counts = np.diff(np.r_[starts, len(ekey_s)])
+    if np.any(counts > 2):
+        raise ValueError("mesh is not a manifold: an edge is shared by more than two triangles")
+    return he_i, he_j, he_tri, he_blk, lo, hi, srt, starts, counts
+
+
+def _interface_kinds(edge_info: dict, lo, hi):
+    """(kind, joint index) of each interface segment (lo, hi): FLAW unless ``edge_info``
+    marks it JOINT."""
+    kinds = np.full(len(lo), FLAW, dtype=np.int8)
+    joints = np.full(len(lo), -1, dtype=np.int64)
+    for k, (a, b) in enumerate(zip(lo, hi, strict=True)):
+        info = edge_info.get((int(a), int(b)))
+        if info is not None and info[0] == JOINT:
+            kinds[k], joints[k] = JOINT, info[1]
+    return kinds, joints
+
+
+def _boundary_tags(bnd_edge_of, region, points, lo, hi, he_i, he_j) -> np.ndarray:
+    """The tag of each specimen-boundary segment: from ``bnd_edge_of``, else the nearest
+    edge of the outline ``region``, else -1."""
+    if bnd_edge_of is not None:
+        return np.array([bnd_edge_of.get((int(a), int(b)), -1)
+                         for a, b in zip(lo, hi, strict=True)], dtype=np.int64)
+    if region is not None:
+        return _outline_edge(0.5 * (points[he_i] + points[he_j]), region)
+    return np.full(len(lo), -1, dtype=np.int64)
 
 
 def split_blocks(
@@ -212,43 +290,19 @@ def split_blocks(
     """
     edge_info = edge_info or {}
     points = np.asarray(points, dtype=np.float64)
-    tris = np.asarray(tris, dtype=np.int64).copy()
-    p = points[tris]
-    cross = (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 1, 1] - p[:, 0, 1]) * (
-        p[:, 2, 0] - p[:, 0, 0]
-    )
-    flip = cross < 0
-    tris[flip] = tris[flip][:, [0, 2, 1]]
-    labels, tri_block = np.unique(np.asarray(tri_block), return_inverse=True)
+    tris, tri_block, area2, labels = _oriented_by_block(points, tris, tri_block)
     nb = len(labels)
-    order = np.argsort(tri_block, kind="stable")
-    tris, tri_block, area2 = tris[order], tri_block[order], np.abs(cross[order])
 
     # Per-block node copies: key = block * n + global node.
     n = len(points)
     keys = (tri_block[:, None] * n + tris).ravel()
     ukeys, inv = np.unique(keys, return_inverse=True)
     local_tris = inv.reshape(-1, 3)
-    copy_block = ukeys // n
-    copy_global = ukeys % n
-    node_x = points[copy_global]
-    block_node_start = np.searchsorted(copy_block, np.arange(nb + 1))
+    node_x = points[ukeys % n]  # copy k: block ukeys[k] // n, global node ukeys[k] % n
+    block_node_start = np.searchsorted(ukeys // n, np.arange(nb + 1))
     block_zone_start = np.searchsorted(tri_block, np.arange(nb + 1))
 
-    # Half-edges i->j of each triangle (CCW inside its block).
-    he_i = tris[:, [0, 1, 2]].ravel()
-    he_j = tris[:, [1, 2, 0]].ravel()
-    he_tri = np.repeat(np.arange(len(tris)), 3)
-    he_blk = tri_block[he_tri]
-    lo, hi = np.minimum(he_i, he_j), np.maximum(he_i, he_j)
-    ekey = lo * n + hi
-    srt = np.lexsort((he_blk, ekey))
-    ekey_s = ekey[srt]
-    starts = np.flatnonzero(np.r_[True, ekey_s[1:] != ekey_s[:-1]])
-    counts = np.diff(np.r_[starts, len(ekey_s)])
-    if np.any(counts > 2):
-        raise ValueError("mesh is not a manifold: an edge is shared by more than two triangles")
-    copy_of = {}  # (block, global) -> copy index, built lazily via searchsorted below
+    he_i, he_j, he_tri, he_blk, lo, hi, srt, starts, counts = _half_edges(tris, tri_block, n)
 
     def copy_index(blk, g):
         return np.searchsorted(ukeys, blk * n + g)
@@ -260,44 +314,22 @@ def split_blocks(
     cross_blk = he_blk[ha] != he_blk[hb]
     ha, hb = ha[cross_blk], hb[cross_blk]
     seg_len = np.hypot(*(points[he_j[ha]] - points[he_i[ha]]).T)
-    iface_nodes = np.stack(
-        [
-            copy_index(he_blk[ha], he_i[ha]),
-            copy_index(he_blk[ha], he_j[ha]),
-            copy_index(he_blk[hb], he_i[ha]),
-            copy_index(he_blk[hb], he_j[ha]),
-        ],
-        axis=1,
-    )
+    iface_nodes = np.stack([copy_index(he_blk[ha], he_i[ha]), copy_index(he_blk[ha], he_j[ha]),
+                            copy_index(he_blk[hb], he_i[ha]), copy_index(he_blk[hb], he_j[ha])],
+                           axis=1)
     iface_blocks = np.stack([he_blk[ha], he_blk[hb]], axis=1)
     dz_a = area2[he_tri[ha]] / seg_len
     dz_b = area2[he_tri[hb]] / seg_len
     iface_dzmin = np.minimum(dz_a, dz_b)
-    kinds = np.full(len(ha), FLAW, dtype=np.int8)
-    joints = np.full(len(ha), -1, dtype=np.int64)
-    for k, (a, b) in enumerate(zip(lo[ha], hi[ha], strict=True)):
-        info = edge_info.get((int(a), int(b)))
-        if info is not None and info[0] == JOINT:
-            kinds[k], joints[k] = JOINT, info[1]
+    kinds, joints = _interface_kinds(edge_info, lo[ha], hi[ha])
     # Specimen boundary segments.
     hs = srt[one]
     bnd_nodes = np.stack([copy_index(he_blk[hs], he_i[hs]), copy_index(he_blk[hs], he_j[hs])], 1)
-    if bnd_edge_of is not None:
-        bnd_edge = np.array(
-            [bnd_edge_of.get((int(a), int(b)), -1) for a, b in zip(lo[hs], hi[hs], strict=True)],
-            dtype=np.int64,
-        )
-    elif region is not None:
-        bnd_edge = _outline_edge(0.5 * (points[he_i[hs]] + points[he_j[hs]]), region)
-    else:
-        bnd_edge = np.full(len(hs), -1, dtype=np.int64)
+    bnd_edge = _boundary_tags(bnd_edge_of, region, points, lo[hs], hi[hs], he_i[hs], he_j[hs])
     bsort = np.lexsort((bnd_nodes[:, 0], bnd_edge))
-    del copy_of
 
-    loops = []
-    for b in range(nb):
-        t = local_tris[block_zone_start[b] : block_zone_start[b + 1]]
-        loops.append(boundary_loop(t, node_x))
+    loops = [boundary_loop(local_tris[block_zone_start[b] : block_zone_start[b + 1]], node_x)
+             for b in range(nb)]
     isort = np.lexsort((iface_nodes[:, 0], iface_blocks[:, 0]))
     return BlockMesh(
         node_x=node_x,

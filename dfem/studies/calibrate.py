@@ -70,19 +70,7 @@ def calibrate(
             evals.append((float(v), float(r["ucs"])))
         return [r["ucs"] for r in res]
 
-    lo, hi = 0.5 * p0, 1.5 * p0
-    f_lo, f_hi = (u - target_ucs for u in run([lo, hi]))
-    grow = 0
-    while f_lo > 0 and grow < 4:  # target below the bracket
-        hi, f_hi = lo, f_lo
-        lo = 0.5 * lo
-        f_lo = run([lo])[0] - target_ucs
-        grow += 1
-    while f_hi < 0 and grow < 4:
-        lo, f_lo = hi, f_hi
-        hi = 2.0 * hi
-        f_hi = run([hi])[0] - target_ucs
-        grow += 1
+    lo, hi, f_lo, f_hi = _bracket(run, p0, target_ucs)
     # a target outside every UCS the parameter reached is a result, not an input error:
     # the runs so far are reported (calibration.json / .png) with converged = false
     bracketed = not (f_lo > 0 or f_hi < 0)
@@ -123,6 +111,25 @@ def calibrate(
     write_json(out / "calibration.json", result)
     _plot(result, out / "calibration.png")
     return result
+
+
+def _bracket(run, p0: float, target_ucs: float) -> tuple[float, float, float, float]:
+    """(lo, hi, UCS(lo) - target, UCS(hi) - target): 0.5 and 1.5 x ``p0``, widened up to
+    four times (halving lo, doubling hi) until the target lies between."""
+    lo, hi = 0.5 * p0, 1.5 * p0
+    f_lo, f_hi = (u - target_ucs for u in run([lo, hi]))
+    grow = 0
+    while f_lo > 0 and grow < 4:  # target below the bracket
+        hi, f_hi = lo, f_lo
+        lo = 0.5 * lo
+        f_lo = run([lo])[0] - target_ucs
+        grow += 1
+    while f_hi < 0 and grow < 4:
+        lo, f_lo = hi, f_hi
+        hi = 2.0 * hi
+        f_hi = run([hi])[0] - target_ucs
+        grow += 1
+    return lo, hi, f_lo, f_hi
 
 
 def _plot(result: dict, path: Path) -> None:

@@ -119,18 +119,33 @@ def run_paper(
                                                        reuse=reuse)))
         return entry
 
+    results["studies"].update(_studies(env, want, quick))
+
+    def run_ucs():
+        return _calibrate_ucs(base, user_ucs, quick, out, progress)
+
+    cal = _run_all(pending, workers, progress, run_ucs if want("ucs") else None)
+    if cal is not None:
+        results["studies"] = {"ucs": cal, **results["studies"]}
+    return _finish(results, out, t_all)
+
+
+def _studies(env, want, quick: bool) -> dict:
+    """The direct shear studies asked for: name -> list of entries, each made by
+    ``env(name, sets, label)`` (which queues the entry's envelope runs)."""
+    studies: dict = {}
     for name, aperture in (("open_joints", 1e-4), ("closed_joints", 0.0)):
         if want(name):
-            results["studies"][name] = [
+            studies[name] = [
                 env(name, [f"joints.0.aperture={aperture}"], f"k0.5_aperture{aperture:g}")
             ]
     if want("persistence"):
-        results["studies"]["persistence"] = [
+        studies["persistence"] = [
             env("persistence", SERIES_30 + [f"joints.0.persistence={k}"], f"k{k:g}")
             for k in ((0.0, 0.5, 1.0) if quick else (0.0, 0.25, 0.5, 0.7, 1.0))
         ]
     if want("tensile_strength"):
-        results["studies"]["tensile_strength"] = [
+        studies["tensile_strength"] = [
             env(
                 "tensile_strength",
                 SERIES_30 + ["joints.0.persistence=0.0", f"materials.flaw.tensile_strength={T}"],
@@ -143,7 +158,7 @@ def run_paper(
         # the zones scale with the blocks: the example's zone size / edge length
         ex = _ds([])
         zone_per_edge = ex.mesh.zone_size / ex.tessellation.edge_length
-        results["studies"]["block_size"] = [
+        studies["block_size"] = [
             env(
                 "block_size",
                 SERIES_30
@@ -160,47 +175,50 @@ def run_paper(
             )
             for L in sizes
         ]
+    return studies
 
-    def run_ucs():
-        sc = _ucs_scene(
-            base
-            + (
-                [
-                    "tessellation.edge_length=0.009",
-                    "mesh.zone_size=0.0045",
-                    "test.platen_velocity=0.2",
-                ]
-                if quick
-                else []
-            )
-            + user_ucs
+
+def _calibrate_ucs(base: list[str], user_ucs: list[str], quick: bool, out: Path,
+                   progress) -> dict:
+    """The UCS calibration of the flaw cohesion (section 5): 4.1 MPa."""
+    sc = _ucs_scene(
+        base
+        + (
+            [
+                "tessellation.edge_length=0.009",
+                "mesh.zone_size=0.0045",
+                "test.platen_velocity=0.2",
+            ]
+            if quick
+            else []
         )
-        t0 = time.perf_counter()
-        try:
-            cal = calibrate(
-                sc,
-                4.1e6,
-                out / "ucs",
-                workers=1,  # beside the direct shear pool (run_paper runs both at once)
-                progress=progress,
-                max_runs=4 if quick else 10,
-            )
-        except DfemInputError as exc:  # the target is outside what the cohesion can reach
-            cal = {
-                "converged": False,
-                "error": str(exc),
-                "evaluations": [],
-                "value": math.nan,
-                "ucs": math.nan,
-                "relative_error": math.nan,
-            }
-        cal["wall_s"] = time.perf_counter() - t0
-        return cal
+        + user_ucs
+    )
+    t0 = time.perf_counter()
+    try:
+        cal = calibrate(
+            sc,
+            4.1e6,
+            out / "ucs",
+            workers=1,  # beside the direct shear pool (run_paper runs both at once)
+            progress=progress,
+            max_runs=4 if quick else 10,
+        )
+    except DfemInputError as exc:  # the target is outside what the cohesion can reach
+        cal = {
+            "converged": False,
+            "error": str(exc),
+            "evaluations": [],
+            "value": math.nan,
+            "ucs": math.nan,
+            "relative_error": math.nan,
+        }
+    cal["wall_s"] = time.perf_counter() - t0
+    return cal
 
 
-    cal = _run_all(pending, workers, progress, run_ucs if want("ucs") else None)
-    if cal is not None:
-        results["studies"] = {"ucs": cal, **results["studies"]}
+def _finish(results: dict, out: Path, t_all: float) -> dict:
+    """Time, run counts, checks, figures, results.json and report.md of a paper run."""
     results["wall_time_s"] = time.perf_counter() - t_all
     rows = [r for v in results["studies"].values() if isinstance(v, list) for e in v
             for r in e["rows"] if not e.get("same_runs_as")]

@@ -62,6 +62,24 @@ def edge_between(et, u: int, v: int) -> int:
     return -1
 
 
+def _segment_material(mesh, s: int, joints) -> tuple[str, float]:
+    """(material name, aperture [m]) of interface segment ``s``: a flaw's, or its joint's
+    entry in ``joints`` (material "joint", aperture 0 without one)."""
+    kind = int(mesh.iface_kind[s])
+    if kind == JOINT:
+        j = int(mesh.iface_joint[s])
+        jt = joints[j] if 0 <= j < len(joints) else None
+        name = getattr(jt, "material", "joint") if jt is not None else "joint"
+        ap = float(getattr(jt, "aperture", 0.0)) if jt is not None else 0.0
+        require(np.isfinite(ap) and ap >= 0.0, f"joints.{j}.aperture", ap,
+                "must be a number >= 0 [m]")
+    elif kind == FLAW:
+        name, ap = "flaw", 0.0
+    else:
+        raise DfemInputError("blockmesh.iface_kind", kind, "FLAW (1) or JOINT (2)")
+    return name, ap
+
+
 def interface_sides(mesh, offset, et, joints=(), block_rigid=None, rigid_segments=None):
     """Half-edge contact records of the interfaces of one BlockMesh (both passes).
 
@@ -112,18 +130,7 @@ def interface_sides(mesh, offset, et, joints=(), block_rigid=None, rigid_segment
         np.asarray(block_rigid)[et["edge_block"]] != 0
     for s in range(len(mesh.iface_nodes)):
         m0, m1, n0, n1 = (int(v) for v in mesh.iface_nodes[s])
-        kind = int(mesh.iface_kind[s])
-        if kind == JOINT:
-            j = int(mesh.iface_joint[s])
-            jt = joints[j] if 0 <= j < len(joints) else None
-            name = getattr(jt, "material", "joint") if jt is not None else "joint"
-            ap = float(getattr(jt, "aperture", 0.0)) if jt is not None else 0.0
-            require(np.isfinite(ap) and ap >= 0.0, f"joints.{j}.aperture", ap,
-                    "must be a number >= 0 [m]")
-        elif kind == FLAW:
-            name, ap = "flaw", 0.0
-        else:
-            raise DfemInputError("blockmesh.iface_kind", kind, "FLAW (1) or JOINT (2)")
+        name, ap = _segment_material(mesh, s, joints)
         ea = side_edge(m0, m1)
         eb = side_edge(n0, n1)
         require(ea >= 0 and eb >= 0, "blockmesh.iface_nodes", s,

@@ -35,6 +35,89 @@ def _as_law(name, m) -> ContactLaw:
     return ContactLaw.from_scene(m, name)
 
 
+def _block_moduli(model) -> np.ndarray:
+    """The smallest constrained modulus (K + 4G/3 in plane strain) [Pa] of each block's
+    zones; NaN for a rigid block."""
+    nblk = len(model.block_loops)
+    bmod = np.full(nblk, np.nan)
+    zs = np.asarray(model.block_zone_start)
+    lam2mu = np.asarray(model.zone_lam) + 2.0 * np.asarray(model.zone_mu)
+    for b in range(min(nblk, len(zs) - 1)):
+        if zs[b + 1] > zs[b]:
+            bmod[b] = lam2mu[zs[b]:zs[b + 1]].min()
+    return bmod
+
+
+def _node_home(model, et, rows, dlaw: ContactLaw, bmod, edz) -> np.ndarray:
+    """(node_count, 9) home material and stiffness of every node for contacts created
+    later (see :meth:`Contacts.build`): columns 0-2 the node's, 3-5 and 6-8 its backward
+    and forward sides' (material -1: none)."""
+    eb = et["edge_block"]
+    nn = model.node_count
+    home = np.full((nn, 9), np.nan)
+    home[:, [0, 3, 6]] = -1
+    for node, side, _e, mat, _a, kn, ks, _h, _w in rows:
+        if home[node, 0] < 0:
+            home[node, :3] = (mat, kn, ks)
+        c0 = 3 * int(side)
+        if home[node, c0] < 0:
+            home[node, c0:c0 + 3] = (mat, kn, ks)
+    bn = et["bnodes"]
+    for i in bn:
+        if home[i, 0] >= 0:
+            continue
+        b = eb[et["node_fwd"][i]]
+        dz = min(edz[et["node_fwd"][i]], edz[et["node_bwd"][i]])
+        kn, ks = dlaw.stiffness(bmod[b] / dz if np.isfinite(dz) else math.nan)
+        home[i, :3] = (-1, kn, ks)
+    bad = ~np.isfinite(home[bn, 1])
+    if np.any(bad):
+        ok = home[bn[~bad], 1:3]
+        fill = np.median(ok, axis=0) if len(ok) else None
+        require(fill is not None, f"materials.{dlaw.name}.normal_stiffness", "auto",
+                "a number [Pa/m]: no deformable block to take Eq. (7) from")
+        home[bn[bad], 1:3] = fill
+    return home
+
+
+def _set_body_materials(obj, model, body_material, index: dict) -> None:
+    """New contacts with rigid body ``body`` take material ``body_material[body]``."""
+    blk_body = np.asarray(model.block_body)
+    for body, name in (body_material or {}).items():
+        require(name in index, f"contacts.body_material.{body}", name,
+                f"one of {sorted(index)}")
+        blocks = np.flatnonzero(blk_body == int(body))
+        require(len(blocks) == 1, "contacts.body_material", body, "a rigid body id")
+        obj.block_mat[blocks[0]] = index[name]
+
+
+def _interface_rows(meshes, et, joints, block_rigid, index: dict, law_list, bmod,
+                    bmed: float) -> list[tuple]:
+    """The contacts of the meshes' interfaces, bonded as their materials say: rows
+    (node, side, target edge, material, aperture, kn, ks, half length, weight), the
+    stiffness by Eq. (7) on the two blocks' smaller constrained modulus."""
+    eb = et["edge_block"]
+    rows = []  # (node, side, target edge, mat, aperture, kn, ks, half_len, weight)
+    for mesh, off, *rseg in meshes:
+        r = geo.interface_sides(mesh, off, et, joints, block_rigid,
+                                rseg[0] if rseg else None)
+        for k in range(len(r["node"])):
+            name = r["mat_name"][k]
+            if name not in index:
+                key = ("materials.flaw" if name == "flaw" else
+                       f"joints.{int(mesh.iface_joint[r['segment'][k]])}.material")
+                raise DfemInputError(key, name, f"a contact material: {sorted(index)}")
+            law = law_list[index[name]]
+            own = eb[et["node_fwd"][r["node"][k]]]
+            tgt = eb[r["edge"][k]]
+            pair = [v for v in (bmod[own], bmod[tgt]) if np.isfinite(v)]
+            mod = min(pair) if pair else bmed
+            kn, ks = law.stiffness(mod / r["dzmin"][k])
+            rows.append((r["node"][k], r["side"][k], r["edge"][k], index[name],
+                         r["aperture"][k], kn, ks, r["half_len"][k], r["weight"][k]))
+    return rows
+
+
 class Contacts:
     """Contact points between blocks (fixed-capacity buffers with history).
 
@@ -127,82 +210,28 @@ class Contacts:
         et = geo.edge_tables(model.block_loops, model.node_count, model.node_x0)
         x0 = np.asarray(model.node_x0)
         # constrained modulus (K + 4G/3 in plane strain) per block, for Eq. (7)
-        nblk = len(model.block_loops)
-        bmod = np.full(nblk, np.nan)
-        zs = np.asarray(model.block_zone_start)
-        lam2mu = np.asarray(model.zone_lam) + 2.0 * np.asarray(model.zone_mu)
-        for b in range(min(nblk, len(zs) - 1)):
-            if zs[b + 1] > zs[b]:
-                bmod[b] = lam2mu[zs[b]:zs[b + 1]].min()
+        bmod = _block_moduli(model)
         edz = geo.boundary_dzmin(np.asarray(model.zone_nodes), x0, et)
-        eb = et["edge_block"]
 
         # a rigid-rigid interface (Voronoi blocks the band model made rigid) takes the
         # deformable blocks' median constrained modulus for Eq. (7)
         bmed = float(np.nanmedian(bmod)) if np.isfinite(bmod).any() else math.nan
         block_rigid = (np.asarray(model.block_body) >= 0).astype(np.int8)
-        rows = []  # (node, side, target edge, mat, aperture, kn, ks, half_len, weight)
-        for mesh, off, *rseg in meshes:
-            r = geo.interface_sides(mesh, off, et, joints, block_rigid,
-                                    rseg[0] if rseg else None)
-            for k in range(len(r["node"])):
-                name = r["mat_name"][k]
-                if name not in index:
-                    key = ("materials.flaw" if name == "flaw" else
-                           f"joints.{int(mesh.iface_joint[r['segment'][k]])}.material")
-                    raise DfemInputError(key, name, f"a contact material: {sorted(index)}")
-                law = law_list[index[name]]
-                own = eb[et["node_fwd"][r["node"][k]]]
-                tgt = eb[r["edge"][k]]
-                pair = [v for v in (bmod[own], bmod[tgt]) if np.isfinite(v)]
-                mod = min(pair) if pair else bmed
-                kn, ks = law.stiffness(mod / r["dzmin"][k])
-                rows.append((r["node"][k], r["side"][k], r["edge"][k], index[name],
-                             r["aperture"][k], kn, ks, r["half_len"][k], r["weight"][k]))
+        rows = _interface_rows(meshes, et, joints, block_rigid, index, law_list, bmod, bmed)
         # node home material/stiffness for contacts created later: columns 0-2 the node's
         # (its first interface's), 3-5 and 6-8 those of the interface its backward / forward
         # side lies on (material -1: none). A new contact that carries one side takes that
         # side's: at a node where a flaw meets a joint, the side along the joint is the
         # joint's, whichever interface the node's first row came from
-        nn = model.node_count
-        home = np.full((nn, 9), np.nan)
-        home[:, [0, 3, 6]] = -1
-        dlaw = law_list[index[default_material]]
-        for node, side, _e, mat, _a, kn, ks, _h, _w in rows:
-            if home[node, 0] < 0:
-                home[node, :3] = (mat, kn, ks)
-            c0 = 3 * int(side)
-            if home[node, c0] < 0:
-                home[node, c0:c0 + 3] = (mat, kn, ks)
-        bn = et["bnodes"]
-        for i in bn:
-            if home[i, 0] >= 0:
-                continue
-            b = eb[et["node_fwd"][i]]
-            dz = min(edz[et["node_fwd"][i]], edz[et["node_bwd"][i]])
-            kn, ks = dlaw.stiffness(bmod[b] / dz if np.isfinite(dz) else math.nan)
-            home[i, :3] = (-1, kn, ks)
-        bad = ~np.isfinite(home[bn, 1])
-        if np.any(bad):
-            ok = home[bn[~bad], 1:3]
-            fill = np.median(ok, axis=0) if len(ok) else None
-            require(fill is not None, f"materials.{dlaw.name}.normal_stiffness", "auto",
-                    "a number [Pa/m]: no deformable block to take Eq. (7) from")
-            home[bn[bad], 1:3] = fill
+        home = _node_home(model, et, rows, law_list[index[default_material]], bmod, edz)
 
         med = float(np.median(et["edge_len0"])) if len(et["edge_len0"]) else 1.0
         skin = SKIN_FRACTION * med if skin is None else float(skin)
         require(np.isfinite(skin) and skin > 0, "contacts.skin", skin, "must be > 0 [m]")
-        cap = capacity or max(64, 2 * len(rows) + len(bn) // 2)
+        cap = capacity or max(64, 2 * len(rows) + len(et["bnodes"]) // 2)
         obj = cls(model, et, law_list, capacity=cap, skin=skin, node_home=home,
                   default_mat=index[default_material])
-        blk_body = np.asarray(model.block_body)
-        for body, name in (body_material or {}).items():
-            require(name in index, f"contacts.body_material.{body}", name,
-                    f"one of {sorted(index)}")
-            blocks = np.flatnonzero(blk_body == int(body))
-            require(len(blocks) == 1, "contacts.body_material", body, "a rigid body id")
-            obj.block_mat[blocks[0]] = index[name]
+        _set_body_materials(obj, model, body_material, index)
         obj._add_interface_rows(rows)
         obj.refresh(None)
         return obj
