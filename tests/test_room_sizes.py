@@ -23,20 +23,6 @@ KERNELS = {
         "the broad phase: one sweep over boundary nodes with its candidate table in locals",
 }
 
-#: not yet split (the next ones to split): none may grow, none may be added
-NOT_YET = {
-    "geometry/voronoi.py:tessellate": 88,
-    "labtests/base.py:run_lab": 101,
-    "labtests/biaxial.py:build": 184,
-    "labtests/ucs.py:build": 94,
-    "mechanics/assemble.py:finalize": 118,
-    "mechanics/contact/state.py:build": 95,
-    "meshing/zoning.py:mesh_tessellation": 103,
-    "meshing/zoning.py:split_blocks": 113,
-    "studies/calibrate.py:calibrate": 86,
-    "studies/paper.py:run_paper": 130,
-}
-
 
 def _docstring_lines(node) -> set[int]:
     """Line numbers of the docstrings of ``node`` and of everything in it."""
@@ -51,11 +37,13 @@ def _docstring_lines(node) -> set[int]:
 
 
 def _length(node) -> int:
-    """Lines of a function or module, its docstrings (and those nested in it) left out."""
-    start = getattr(node, "lineno", 1)
-    end = getattr(node, "end_lineno", None) or max(
-        (getattr(n, "end_lineno", 0) or 0 for n in ast.walk(node)), default=0)
-    return end - start + 1 - len(_docstring_lines(node))
+    """Lines of a function, its docstrings (and those nested in it) left out."""
+    return node.end_lineno - node.lineno + 1 - len(_docstring_lines(node))
+
+
+def _module_length(p: Path) -> int:
+    text = p.read_text()
+    return len(text.splitlines()) - len(_docstring_lines(ast.parse(text)))
 
 
 def _functions():
@@ -67,11 +55,6 @@ def _functions():
                 yield f"{rel}:{node.name}", _length(node)
 
 
-def _module_length(p: Path) -> int:
-    text = p.read_text()
-    return len(text.splitlines()) - len(_docstring_lines(ast.parse(text)))
-
-
 def test_no_module_over_the_limit():
     long = {p.relative_to(PKG).as_posix(): n for p in PKG.rglob("*.py")
             if (n := _module_length(p)) > MAX_MODULE}
@@ -79,14 +62,8 @@ def test_no_module_over_the_limit():
 
 
 def test_no_function_over_the_limit():
-    long = {}
-    for name, n in _functions():
-        if n > MAX_FUNCTION and name not in KERNELS:
-            long[name] = max(long.get(name, 0), n)
-    grown = {k: n for k, n in long.items() if n > NOT_YET.get(k, MAX_FUNCTION)}
-    assert grown == {}, f"functions over {MAX_FUNCTION} lines: {grown}"
-    # the list of those not yet split shrinks as they are split
-    assert set(NOT_YET) <= set(long), f"split now, drop from NOT_YET: {set(NOT_YET) - set(long)}"
+    long = {name: n for name, n in _functions() if n > MAX_FUNCTION and name not in KERNELS}
+    assert long == {}, f"functions over {MAX_FUNCTION} lines: {long}"
 
 
 def test_the_kernel_exceptions_exist_and_are_long():
