@@ -99,7 +99,8 @@ def run_scene(
     Raises
     ------
     DfemInputError
-        For bad input, before anything is written.
+        For bad input, before anything is built or written: among others an ``outdir``
+        that is an existing file or cannot be made as a writable folder.
     InstabilityError
         When the run goes unstable (the outputs so far are kept).
     """
