@@ -1,9 +1,11 @@
 """Where numba keeps dfem's compiled kernels: a folder keyed by the kernels' source.
 
 numba's ``cache=True`` checks only the source file of the function it compiled, not the
-files of the functions inlined into it: a kernel in ``dfem/mechanics/kernels/contacts.py`` inlines
-the contact laws of ``dfem/mechanics/contact/``, so after an edit of a law (or a ``git pull`` that
-changes one) the cached kernel would keep running the old law, silently. dfem therefore
+files of the functions inlined into it: the contact pass in
+``dfem/mechanics/kernels/contacts.py`` inlines the contact laws of ``kernels/coulomb.py`` and
+``kernels/softening.py`` and the edge tracking of ``kernels/contact_track.py``, so after an
+edit of one of those (or a ``git pull`` that changes one) the cached kernel would keep
+running the old code, silently. dfem therefore
 points numba's cache at a folder named after a hash of every dfem source file that holds
 compiled code: any change to any of them starts a fresh cache, and switching back finds the
 old one again.

@@ -17,7 +17,8 @@ def test_the_key_follows_every_file_with_compiled_code(tmp_path):
     shutil.copytree(ROOT / "dfem", pkg, ignore=shutil.ignore_patterns("__pycache__"))
     k0 = jit_cache.source_key(pkg)
     assert k0 == jit_cache.source_key(ROOT / "dfem")
-    law = pkg / "mechanics" / "contact" / "laws.py"  # inlined into the contact kernel, another file
+    # the Coulomb law, inlined into the contact kernel of another file
+    law = pkg / "mechanics" / "kernels" / "coulomb.py"
     law.write_text(law.read_text() + "\n# an edit\n")
     k1 = jit_cache.source_key(pkg)
     assert k1 != k0
