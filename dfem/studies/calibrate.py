@@ -70,7 +70,39 @@ def calibrate(
     workers: int | None = None,
     progress: bool | None = None,
 ) -> dict:
-    """Find ``param`` such that the UCS equals ``target_ucs`` [Pa] within ``tol``."""
+    """Find the value of a scene key that gives a target UCS.
+
+    Runs the UCS test of the scene at trial values of ``param`` (a bracket, then the
+    Illinois variant of the secant method) until the UCS is within ``tol`` of the target;
+    writes ``calibration.json`` and ``calibration.png`` into ``outdir``.
+
+    Parameters
+    ----------
+    scene : Scene
+        A scene with ``test.kind = "ucs"``; its value of ``param`` is the starting point.
+    target_ucs : float
+        The UCS to reach [Pa], > 0.
+    outdir : str or Path
+        The calibration's folder (one run folder per trial).
+    param : str
+        The scene key varied (a dotted path, as ``--set``), default the flaw cohesion
+        ``materials.flaw.cohesion`` [Pa]; its starting value must be > 0.
+    tol : float
+        Relative tolerance on the UCS [-].
+    max_runs : int
+        At most this many UCS runs.
+    workers : int or None
+        Local processes for the bracketing runs.
+    progress : bool or None
+        Show a progress bar; None: only on a terminal.
+
+    Returns
+    -------
+    dict
+        ``param``, ``target_ucs`` [Pa], ``value`` (the best value of ``param``), ``ucs``
+        [Pa] (its UCS), ``relative_error``, ``converged`` and ``evaluations`` (every trial);
+        ``error`` when no trial bracketed the target.
+    """
     if scene.test.kind != "ucs":
         raise DfemInputError("test.kind", scene.test.kind, 'calibration runs the "ucs" test')
     if not np.isfinite(target_ucs) or target_ucs <= 0:
@@ -93,22 +125,8 @@ def calibrate(
             evals.append((float(v), float(r["ucs"])))
         return [r["ucs"] for r in res]
 
-    lo, hi = _lowest_valid(scene, param, 0.5 * p0, p0), 1.5 * p0
-    f_lo, f_hi = (u - target_ucs for u in run([lo, hi]))
-    grow = 0
-    while f_lo > 0 and grow < 4:  # target below the bracket
-        lower = _lowest_valid(scene, param, 0.5 * lo, lo)
-        if lower >= lo:  # the scene allows no lower value (e.g. a softening law's apex)
-            break
-        hi, f_hi = lo, f_lo
-        lo = lower
-        f_lo = run([lo])[0] - target_ucs
-        grow += 1
-    while f_hi < 0 and grow < 4:
-        lo, f_lo = hi, f_hi
-        hi = 2.0 * hi
-        f_hi = run([hi])[0] - target_ucs
-        grow += 1
+    lo, hi, f_lo, f_hi = _bracket(
+        run, p0, target_ucs, lambda v, valid: _lowest_valid(scene, param, v, valid))
     # a target outside every UCS the parameter reached is a result, not an input error:
     # the runs so far are reported (calibration.json / .png) with converged = false
     bracketed = not (f_lo > 0 or f_hi < 0)
@@ -149,6 +167,30 @@ def calibrate(
     write_json(out / "calibration.json", result)
     _plot(result, out / "calibration.png")
     return result
+
+
+def _bracket(run, p0: float, target_ucs: float, lowest) -> tuple[float, float, float, float]:
+    """(lo, hi, UCS(lo) - target, UCS(hi) - target): 0.5 and 1.5 x ``p0``, widened up to
+    four times (halving lo, doubling hi) until the target lies between. ``lowest(v,
+    valid)``: v, or the lowest value above it that the scene allows (:func:`_lowest_valid`);
+    lo never goes below it."""
+    lo, hi = lowest(0.5 * p0, p0), 1.5 * p0
+    f_lo, f_hi = (u - target_ucs for u in run([lo, hi]))
+    grow = 0
+    while f_lo > 0 and grow < 4:  # target below the bracket
+        lower = lowest(0.5 * lo, lo)
+        if lower >= lo:  # the scene allows no lower value (e.g. a softening law's apex)
+            break
+        hi, f_hi = lo, f_lo
+        lo = lower
+        f_lo = run([lo])[0] - target_ucs
+        grow += 1
+    while f_hi < 0 and grow < 4:
+        lo, f_lo = hi, f_hi
+        hi = 2.0 * hi
+        f_hi = run([hi])[0] - target_ucs
+        grow += 1
+    return lo, hi, f_lo, f_hi
 
 
 def _plot(result: dict, path: Path) -> None:
