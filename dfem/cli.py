@@ -164,6 +164,10 @@ def _mesh(scene_path: str, out: str, sets: list[str]) -> int:
     from dfem.scene import load_scene
 
     scene = load_scene(scene_path, sets)
+    if scene.test.kind == "slope":  # the slope's profile is the specimen
+        from dfem.labtests.slope import model_scene
+
+        scene = model_scene(scene)
     meshed = mesh_scene(scene)  # every check happens before anything is written
     s = write_mesh_outputs(meshed, out)
     print(

@@ -16,9 +16,10 @@ from dfem.scene import Scene
 
 
 def templates() -> dict:
-    from dfem.labtests import biaxial, direct_shear, ucs
+    from dfem.labtests import biaxial, direct_shear, slope, ucs
 
-    out = {"direct_shear": direct_shear.build, "ucs": ucs.build, "biaxial": biaxial.build}
+    out = {"direct_shear": direct_shear.build, "ucs": ucs.build, "biaxial": biaxial.build,
+           "slope": slope.build}
     try:
         from dfem.labtests import brazilian
 
@@ -98,6 +99,10 @@ def run_test(
     from dfem.labtests.base import run_lab
 
     checkpoint_every = check_checkpoint_every(checkpoint_every)
+    if hasattr(lab, "run_procedure") and (checkpoint_every or resume):
+        raise DfemInputError("--checkpoint-every" if checkpoint_every else "--resume",
+                             checkpoint_every or True, 'not available for test.kind = "slope"'
+                             " (its trials restart from the gravity equilibrium)")
     if resume is True:
         resume = load_resume(outdir)
     scene = lab.scene
@@ -106,14 +111,21 @@ def run_test(
         out = Path(outdir)
         out.mkdir(parents=True, exist_ok=True)
         frames = _frames(scene, out)
-    res = run_lab(lab, outdir, progress=progress, frames=frames,
-                  checkpoint_every=checkpoint_every, resume=resume or None)
+    if hasattr(lab, "run_procedure"):  # a slope (dfem.labtests.slope): its own stages
+        res = lab.run_procedure(outdir, frames=frames, progress=progress)
+    else:
+        res = run_lab(lab, outdir, progress=progress, frames=frames,
+                      checkpoint_every=checkpoint_every, resume=resume or None)
     if outdir is not None:
         from dfem.io.results import write_json
 
         write_json(Path(outdir) / "result.json", res)
         if pictures:
             _pictures(Path(outdir), lab, res)
+            if scene.test.kind == "slope":
+                from dfem.labtests.slope import write_slope_picture
+
+                write_slope_picture(Path(outdir) / "slope.png", lab, picture_title(scene))
     return res
 
 
@@ -218,6 +230,10 @@ def summary_text(res: dict) -> str:
         if res.get("first_peak_shear_stress") is not None:
             lines.append(f"  first peak               {res['first_peak_shear_stress'] * 1e-6:10.4g}"
                          f" MPa at {res['shear_displacement_at_first_peak'] * 1e3:.3g} mm")
+    if res["test"] == "slope":
+        from dfem.labtests.slope import run_summary_lines
+
+        lines += run_summary_lines(res)
     c = res.get("cracks", {})
     lines.append(
         f"  cracks: {c.get('tension', 0)} tension, {c.get('shear', 0)} shear;"
@@ -225,7 +241,9 @@ def summary_text(res: dict) -> str:
     )
     v = res.get("loading_velocity", float("nan"))
     va, end = res.get("approach_velocity"), res.get("approach_end_strain")
-    if va is not None and end is not None and va > v:  # the UCS (biaxial) approach stage
+    if res["test"] == "slope":  # no loading velocity: gravity and weakening
+        pass
+    elif va is not None and end is not None and va > v:  # the UCS (biaxial) approach stage
         lines.append(f"  loading velocity {v:g} m/s after a {va:g} m/s approach to"
                      f" {100 * end:.3g} % axial strain (the first flaw failure)")
     else:

@@ -26,6 +26,7 @@ from pydantic import (
 )
 
 from dfem.errors import DfemInputError
+from dfem.slope_keys import SlopeSpec
 from dfem.softening_keys import check_softening
 
 Pos = Annotated[float, Field(gt=0.0, allow_inf_nan=False)]
@@ -160,7 +161,9 @@ class ContactMaterial(_Strict):
 
 
 class TestSpec(_Strict):
-    kind: Literal["direct_shear", "ucs", "biaxial", "brazilian", "none"] = "direct_shear"
+    #: "slope": a rock slope under gravity, its keys in [slope] (dfem.slope_keys)
+    kind: Literal["direct_shear", "ucs", "biaxial", "brazilian", "slope", "none"] = \
+        "direct_shear"
     normal_stress: NonNeg = 1.0e6  #: direct shear [Pa]
     normal_stiffness: NonNeg | None = None  #: constant normal stiffness option [Pa/m]
     shear_velocity: Pos = 0.02  #: [m/s]
@@ -295,6 +298,8 @@ class Scene(_Strict):
     test: TestSpec = TestSpec()
     solver: SolverSpec = SolverSpec()
     output: OutputSpec = OutputSpec()
+    #: [slope] of test.kind = "slope" (None otherwise: dfem.slope_keys)
+    slope: SlopeSpec | None = None
 
     @field_validator("joints", mode="before")
     @classmethod
@@ -356,6 +361,9 @@ class Scene(_Strict):
         for name, m in self.materials.items():
             if isinstance(m, ContactMaterial):
                 check_softening(f"materials.{name}", m)
+        if self.slope is not None and self.test.kind != "slope":
+            raise DfemInputError("slope", "[slope]", f'acts only with test.kind = "slope" '
+                                 f"(this test is {self.test.kind!r}); remove the section")
         return self
 
     @property
@@ -483,7 +491,10 @@ def scene_fingerprint(scene: Scene) -> str:
     import hashlib
     import json
 
-    text = json.dumps(scene.model_dump(mode="json"), sort_keys=True, separators=(",", ":"))
+    data = scene.model_dump(mode="json")
+    if data.get("slope") is None:  # a scene without [slope] hashes as before the section
+        data.pop("slope", None)
+    text = json.dumps(data, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()
 
 

@@ -32,6 +32,11 @@ class GravityModel:
     elastic_steps: int = 0
     elastic_settled: bool = False
 
+    @property
+    def watch(self) -> np.ndarray:
+        """The nodes the failure criterion watches: every deformable node."""
+        return np.arange(self.model.deformable_node_count)
+
 
 def nearest_boundary_node(model, point) -> int:
     """The deformable boundary node nearest to ``point`` [m]."""
@@ -60,13 +65,14 @@ def build_gravity(scene, gravity: float, points: dict) -> GravityModel:
 
 
 def elastic_stage(gm: GravityModel, *, ratio: float, max_steps: int,
-                  check_every: int = 500) -> np.ndarray:
+                  check_every: int = 500, callback=None) -> np.ndarray:
     """Gravity equilibrium with no contact able to fail or slip; returns the materials'
     real strengths (:func:`dfem.labtests.srm.material_strengths`, taken before they were
     raised) for :func:`dfem.labtests.srm.set_strengths` to switch on.
 
     Every contact law here is rate-independent, so the equilibrium does not depend on how
-    it was reached; the unbalanced force ratio below ``ratio`` ends the stage."""
+    it was reached; the unbalanced force ratio below ``ratio`` ends the stage.
+    ``callback(state)`` runs every ``check_every`` steps."""
     from dfem.contact.driver import run_with_contacts
 
     strengths = srm.material_strengths(gm.contacts)
@@ -76,6 +82,8 @@ def elastic_stage(gm: GravityModel, *, ratio: float, max_steps: int,
         n = min(check_every, max_steps - taken)
         run_with_contacts(gm.solver, gm.state, gm.contacts, n, chunk=n)
         taken += n
+        if callback is not None:
+            callback(gm.state)
         if gm.solver.unbalanced_ratio() < ratio:
             gm.elastic_settled = True
             break

@@ -9,16 +9,24 @@ bisected to a stated tolerance.
 
 The verdict of one trial (:func:`run_trial`), checked every ``check_every`` steps:
 
-* **failed** as soon as a monitored point (crest, face, toe) has moved more than
-  ``Criteria.displacement`` [m] since the trial began (a failing slope accelerates
-  without bound, a stable one stops after an elastic-plastic adjustment far below it);
+* **failed** as soon as a watched node has moved more than ``Criteria.displacement`` [m]
+  since the trial began (a failing slope accelerates without bound, a stable one stops
+  after an elastic-plastic adjustment far below it). The slope procedures watch every
+  node, not only the monitored crest, face and toe: a wedge sliding out of the face
+  between those points is a failure too (seen in the example slope: a 1 m wedge near the
+  toe slid 1 cm while the three points moved 1.4 um);
 * **stable** when the unbalanced force ratio (largest unbalanced force of a free degree of
   freedom over the mean force magnitude per degree of freedom,
   :meth:`dfem.solver.Solver.unbalanced_ratio`) is below ``Criteria.ratio`` and no
   monitored point has passed the displacement limit;
-* **failed** (not converged) when neither came within ``Criteria.max_steps`` steps: a
-  slope still creeping at that point is counted as failing, so F is never overstated by a
-  trial cut short.
+* **failed** (``"max_steps"``, not converged) when neither came within
+  ``Criteria.max_steps`` steps: a slope still moving at that point is counted as failing,
+  so a trial cut short never overstates F (it may understate it where a loose block far
+  from the monitored points converges slowly; a larger ``max_steps`` tells). A verdict
+  from the monitored displacement rate (failed when it does not decay) was tried and
+  dropped: the rate of a block near its friction limit fluctuates from window to window,
+  and it passed trials whose unbalanced force ratio was still 0.1, overstating the
+  frictional planar case by 12 %.
 
 Each trial starts from the same saved state (the gravity equilibrium), so the trials do
 not depend on each other or on their order.
@@ -261,22 +269,35 @@ def bisect_factor(trial, *, start: float = 1.0, tolerance: float = 0.01,
 
 
 def factor_of_safety(gm, strengths: np.ndarray, criteria: Criteria, *, tolerance: float = 0.01,
-                     tension: bool = True, start: float = 1.0, on_trial=None) -> dict:
+                     tension: bool = True, start: float = 1.0, on_trial=None,
+                     before_trial=None, callback=None) -> dict:
     """The SRM factor of safety of a :class:`dfem.labtests.slope_model.GravityModel` whose
     state is the gravity equilibrium of the elastic stage; ``strengths`` the materials'
-    real ones (:func:`material_strengths`). Every trial starts from that state;
-    ``on_trial(trial)`` runs after each. The model is left in the state of the last failed
-    trial (None if none failed), so the pictures show the mechanism."""
+    real ones (:func:`material_strengths`). Every trial starts from that state (its step
+    counter and clock go on from the trial before, so histories and frames stay in
+    order); ``before_trial(F)`` runs before, ``callback(state)`` at every check and
+    ``on_trial(trial)`` after each trial. The model is left in the state of the failed
+    trial of the smallest F among those that failed by displacement (else among all that
+    failed; the elastic state if none failed), so the pictures show the mechanism."""
     snap = Snapshot(gm.solver, gm.state, gm.contacts)
-    monitors = list(gm.monitors.values())
+    monitors = gm.watch
     failed: list = []
+    clock = [gm.state.step, gm.state.time]
 
     def trial(F):
         snap.restore()
+        gm.state.step, gm.state.time = clock
         set_strengths(gm.contacts, strengths, F, tension=tension)
-        t = run_trial(gm.solver, gm.state, gm.contacts, monitors, criteria, factor=F)
-        if not t.stable and (not failed or F <= failed[0][0]):
-            failed[:] = [(F, Snapshot(gm.solver, gm.state, gm.contacts))]
+        if before_trial is not None:
+            before_trial(F)
+        t = run_trial(gm.solver, gm.state, gm.contacts, monitors, criteria, factor=F,
+                      callback=callback)
+        clock[:] = [gm.state.step, gm.state.time]
+        # the picture's mechanism: the smallest F that failed by moving (a trial cut short
+        # by max_steps may show too little), else the smallest F that failed at all
+        rank = (t.reason != "displacement", F)
+        if not t.stable and (not failed or rank <= failed[0][0]):
+            failed[:] = [(rank, Snapshot(gm.solver, gm.state, gm.contacts))]
         if on_trial is not None:
             on_trial(t)
         return t
@@ -284,4 +305,5 @@ def factor_of_safety(gm, strengths: np.ndarray, criteria: Criteria, *, tolerance
     res = bisect_factor(trial, start=start, tolerance=tolerance)
     if failed:
         failed[0][1].restore()
+        gm.state.step, gm.state.time = clock  # the cycles of every trial, in order
     return res

@@ -1,0 +1,92 @@
+"""The ``[slope]`` section of a scene (``test.kind = "slope"``): the slope's profile, gravity,
+the near-face zone with flaws, and the procedure that weakens it to failure.
+
+Kept out of :mod:`dfem.scene` so that the lab tests' schema stays as it is; the scene holds
+one optional ``slope`` entry of this type (None for every other test: the scene
+fingerprint of a lab test is unchanged).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+from dfem.errors import DfemInputError
+
+Pos = Annotated[float, Field(gt=0.0, allow_inf_nan=False)]
+
+
+class SlopeSpec(BaseModel):
+    """``[slope]``: see docs/scene-format.md ("Slopes") for every key."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=False)
+
+    height: Pos = 10.0  #: H [m], toe to crest
+    #: beta [deg] of the face from the horizontal, in (0, 90)
+    face_angle: float = 60.0
+    crest_length: Pos = 10.0  #: [m] of flat ground behind the crest
+    toe_length: Pos = 5.0  #: [m] of flat ground in front of the toe
+    base_depth: Pos = 5.0  #: [m] of rock below the toe
+    gravity: Pos = 9.81  #: g [m/s^2], acting downwards
+    #: [m]: Voronoi flaws only within this distance of the free surface (face, crest and
+    #: toe benches); the far field is whole blocks, zoned by mesh.outer_zone_size. None =
+    #: flaws everywhere
+    detail_width: Pos | None = None
+    #: "srm": factor of safety by strength reduction; "tension_degradation": the flaws'
+    #: tensile strength lowered by tension_factors until the slope fails; "equilibrium":
+    #: gravity equilibrium, then one run with the real strengths
+    procedure: Literal["srm", "tension_degradation", "equilibrium"] = "srm"
+    #: bisection stops when (failed F - stable F) <= this x stable F
+    srm_tolerance: Annotated[float, Field(gt=0.0, lt=0.5)] = 0.01
+    srm_reduce_tension: bool = True  #: divide T by F too (else c and tan phi only)
+    srm_start: Pos = 1.0  #: the first trial's F
+    #: the flaws' tensile strength as fractions of materials.flaw.tensile_strength, one
+    #: degradation step each, strictly decreasing, in (0, 1]
+    tension_factors: list[float] = [1.0, 0.8, 0.6, 0.4, 0.3, 0.2, 0.1]
+    #: unbalanced force ratio that ends the elastic stage (gravity equilibrium)
+    elastic_ratio: Pos = 1.0e-6
+    #: unbalanced force ratio below which a trial / degradation step is in equilibrium
+    equilibrium_ratio: Pos = 1.0e-5
+    #: [m] a monitored point moving more than this in a trial / step is failure; None =
+    #: 1 % of the height
+    failure_displacement: Pos | None = None
+    max_trial_steps: Annotated[int, Field(ge=1)] = 100_000  #: then a trial counts as failed
+    max_elastic_steps: Annotated[int, Field(ge=1)] = 200_000  #: cap of the elastic stage
+    check_every: Annotated[int, Field(ge=1)] = 500  #: steps between the checks
+
+    @field_validator("face_angle")
+    @classmethod
+    def _face(cls, v):
+        if not (math.isfinite(v) and 0.0 < v < 90.0):
+            raise DfemInputError(
+                "slope.face_angle", v,
+                "must lie strictly between 0 and 90 degrees (0 is no slope, 90 or more a "
+                "vertical or overhanging face)",
+            )
+        return v
+
+    @field_validator("tension_factors")
+    @classmethod
+    def _factors(cls, v):
+        ok = len(v) > 0 and all(math.isfinite(f) and 0.0 < f <= 1.0 for f in v)
+        if not ok or any(b >= a for a, b in zip(v, v[1:], strict=False)):
+            raise DfemInputError("slope.tension_factors", v,
+                                 "must be a non-empty, strictly decreasing list of numbers "
+                                 "in (0, 1]")
+        return v
+
+    @model_validator(mode="after")
+    def _sizes(self):
+        if self.detail_width is not None and self.detail_width > self.height + self.base_depth:
+            raise DfemInputError("slope.detail_width", self.detail_width,
+                                 f"must be <= height + base_depth = "
+                                 f"{self.height + self.base_depth:g} m (omit it for flaws "
+                                 "everywhere)")
+        return self
+
+    def failure_limit(self) -> float:
+        """The failure displacement [m] (1 % of the height when unset)."""
+        return 0.01 * self.height if self.failure_displacement is None \
+            else float(self.failure_displacement)
