@@ -344,7 +344,7 @@ def write_slope_picture(path, lab: SlopeTest, title: str = "") -> Path:
     ax.set_ylabel("y [m]")
     ax.set_title(title or "Slope: cracks and displacement", wrap=True)
     path = Path(path)
-    fig.savefig(path)
+    fig.savefig(path, bbox_inches="tight")
     plt.close(fig)
     return path
 
