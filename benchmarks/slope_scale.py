@@ -9,7 +9,9 @@ fine zones everywhere (slope.detail_width and mesh.outer_zone_size unset): zones
 cycles, wall time, ns per zone-cycle and the factor of safety of each.
 ``large``: the same slope zoned at 0.07 m in the near-face zone (blocks of 0.4 m) and 0.2 m
 beyond: more than 50,000 zones; gravity equilibrium, then the tensile-strength
-degradation at 1.0 and 0.3 of the flaws' strength. Serial (solver.threads = 1).
+degradation at 1.0 and 0.3 of the flaws' strength with a 60,000-step cap per step.
+``large_equilibrium``: the same, the real strengths switched on once, the cap at its
+default. Serial (solver.threads = 1).
 Writes benchmarks/results/slope_<case>.json.
 """
 
@@ -23,20 +25,25 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 SCENE = ROOT / "examples" / "slope.toml"
 
+LARGE = ["mesh.zone_size=0.07", "mesh.outer_zone_size=0.2", "tessellation.edge_length=0.4",
+         "slope.max_elastic_steps=400000", "slope.check_every=1000"]
+
 CASES = {
     "far_field": {
         "far_field": [],
         "detailed_everywhere": ["slope.detail_width=null", "mesh.outer_zone_size=null"],
     },
     "large": {
-        "large": ["mesh.zone_size=0.07", "mesh.outer_zone_size=0.2",
-                  "tessellation.edge_length=0.4", "slope.procedure=tension_degradation",
-                  "slope.tension_factors=[1.0, 0.3]", "slope.max_trial_steps=60000",
-                  "slope.max_elastic_steps=400000", "slope.check_every=1000"],
+        "large": LARGE + ["slope.procedure=tension_degradation",
+                          "slope.tension_factors=[1.0, 0.3]", "slope.max_trial_steps=60000"],
     },
+    # the real strengths switched on once, the trial cap left at its default (4 x the
+    # elastic stage's steps)
+    "large_equilibrium": {"large_equilibrium": LARGE + ["slope.procedure=equilibrium"]},
 }
 
-KEYS = ("blocks", "zones", "nodes", "contacts", "cycles", "elastic_steps", "elastic_settled",
+KEYS = ("stable", "blocks", "zones", "nodes", "contacts", "cycles", "elastic_steps",
+        "elastic_settled",
         "wall_time_s", "setup_time_s", "factor_of_safety", "factor_of_safety_tolerance",
         "stop_reason", "tensile_strength_at_failure", "far_field_blocks", "cracks")
 

@@ -52,7 +52,9 @@ class SlopeSpec(BaseModel):
     #: [m] a monitored point moving more than this in a trial / step is failure; None =
     #: 1 % of the height
     failure_displacement: Pos | None = None
-    max_trial_steps: Annotated[int, Field(ge=1)] = 100_000  #: then a trial counts as failed
+    #: steps after which an undecided trial / step counts as failed; None = 4 x the steps
+    #: the elastic stage took, at least 20,000 (:meth:`trial_steps`)
+    max_trial_steps: Annotated[int, Field(ge=1)] | None = None
     max_elastic_steps: Annotated[int, Field(ge=1)] = 200_000  #: cap of the elastic stage
     check_every: Annotated[int, Field(ge=1)] = 500  #: steps between the checks
 
@@ -85,6 +87,18 @@ class SlopeSpec(BaseModel):
                                  f"{self.height + self.base_depth:g} m (omit it for flaws "
                                  "everywhere)")
         return self
+
+    def trial_steps(self, elastic_steps: int) -> int:
+        """The step cap of a trial: ``max_trial_steps``, or when unset 4 x the steps the
+        elastic stage needed (at least 20,000). A trial starts from the gravity
+        equilibrium and re-equilibrates a disturbance no larger than gravity, which the
+        model absorbed from rest in ``elastic_steps``; a fixed cap shorter than that
+        counted slow convergence as failure (measured: a 3,000-zone slope that took
+        65,500 steps to gravity equilibrium gave F = 0.33 at a 30,000-step cap, every
+        "failure" a trial cut short with no crack)."""
+        if self.max_trial_steps is not None:
+            return int(self.max_trial_steps)
+        return max(20_000, 4 * int(elastic_steps))
 
     def failure_limit(self) -> float:
         """The failure displacement [m] (1 % of the height when unset)."""

@@ -183,7 +183,8 @@ class SlopeTest:
             out["elastic_settled"] = self.gm.elastic_settled
             frame()
             crit = srm.Criteria(ratio=sp.equilibrium_ratio, displacement=sp.failure_limit(),
-                                max_steps=sp.max_trial_steps, check_every=sp.check_every)
+                                max_steps=sp.trial_steps(self.gm.elastic_steps),
+                                check_every=sp.check_every)
             out["failure_criterion"] = {
                 "equilibrium_ratio": crit.ratio, "failure_displacement": crit.displacement,
                 "max_trial_steps": crit.max_steps, "check_every": crit.check_every}
