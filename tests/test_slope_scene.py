@@ -71,6 +71,15 @@ def test_lab_scale_zone_size_in_a_slope_is_an_input_error():
     assert e.value.key == "mesh.zone_size"
 
 
+def test_checkpoints_are_an_input_error_for_a_slope(tmp_path, capsys):
+    from dfem.cli import main
+
+    out = tmp_path / "ck"
+    assert main(["run", str(EXAMPLE), "-o", str(out), "--checkpoint-every", "100"]) == 2
+    assert "--checkpoint-every" in capsys.readouterr().err
+    assert not out.exists()  # nothing written
+
+
 def test_slope_section_keys_are_checked():
     with pytest.raises(DfemInputError) as e:
         scene_from_dict(_slope(heigth=10.0))

@@ -360,6 +360,9 @@ def run_summary_lines(res: dict) -> list[str]:
     if res.get("tensile_strength_at_failure") is not None:
         lines.append(f"  tensile strength at failure {res['tensile_strength_at_failure']:.4g} Pa"
                      f" ({res['tension_factor_at_failure']:g} x the flaws')")
+    if res.get("procedure") == "equilibrium":
+        lines.append("  the slope stands with its real strengths" if res.get("stable") else
+                     "  the slope FAILS with its real strengths")
     if not res.get("elastic_settled", True):
         lines.append("  WARNING: the elastic stage did not reach slope.elastic_ratio")
     return lines
