@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 from dfem.errors import DfemInputError
+from dfem.labtests.runcache import from_cli
 
 DEFAULT_SCENE = "examples/direct_shear.toml"
 
@@ -82,6 +83,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="read back runs already finished in OUT (same scene and dfem"
                    " version) instead of running them again")
     e.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
+    e.add_argument("--no-cache", action="store_true",
+                    help="neither read nor fill the run cache ($DFEM_RUN_CACHE, default"
+                    " ~/.cache/dfem/runs)")
     e.add_argument(
         "--dask",
         default=None,
@@ -109,6 +113,9 @@ def _parser() -> argparse.ArgumentParser:
                     help="read back runs already finished in OUT (same scene and dfem"
                     " version) instead of running them again")
     be.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
+    be.add_argument("--no-cache", action="store_true",
+                    help="neither read nor fill the run cache ($DFEM_RUN_CACHE, default"
+                    " ~/.cache/dfem/runs)")
     be.add_argument("--dask", default=None, metavar="ADDRESS",
                     help="run on a dask distributed scheduler")
     be.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
@@ -123,11 +130,19 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--target-ucs", type=float, required=True, help="[Pa]")
     c.add_argument("--param", default="materials.flaw.cohesion")
     c.add_argument("--workers", type=int, default=None)
+    c.add_argument("--no-cache", action="store_true",
+                    help="neither read nor fill the run cache ($DFEM_RUN_CACHE, default"
+                    " ~/.cache/dfem/runs)")
     c.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     pp = sub.add_parser("paper", help="reproduce every study of the seed paper")
     pp.add_argument("-o", "--out", required=True)
     pp.add_argument("--quick", action="store_true", help="coarse, short runs (a smoke test)")
-    pp.add_argument("--workers", type=int, default=None)
+    pp.add_argument("--workers", type=int, default=None,
+                    help="runs at once, each in its own process with one numba thread"
+                    " (default: the number of cores)")
+    pp.add_argument("--no-cache", action="store_true",
+                    help="neither read nor fill the run cache ($DFEM_RUN_CACHE, default"
+                    " ~/.cache/dfem/runs)")
     pp.add_argument(
         "--normal-loading",
         choices=("platen", "tilting_platen", "traction"),
@@ -147,8 +162,10 @@ def _parser() -> argparse.ArgumentParser:
     pp.add_argument(
         "--only",
         default=None,
-        help="comma-separated studies: ucs, open_joints, closed_joints,"
-        " persistence, tensile_strength, block_size",
+        help="comma-separated studies to run again: ucs, open_joints, closed_joints,"
+        " persistence, tensile_strength, block_size; the others come from the run cache"
+        " (run if missing) and the report is complete (with --no-cache: only these"
+        " studies, and the report has only them)",
     )
     d = sub.add_parser("demo", help="the default direct shear test (k = 0.5, closed joints, 1 MPa)")
     d.add_argument("-o", "--out", default="out/demo")
@@ -229,7 +246,7 @@ def _envelope(args) -> int:
     scene = load_scene(args.scene, args.set)
     sn = parse_stresses(args.normal_stress)
     res = envelope(scene, sn, args.out, seeds=args.seeds, workers=args.workers, dask=args.dask,
-                   reuse=args.reuse)
+                   reuse=args.reuse, cache=from_cli(args.no_cache))
     print("normal stress [MPa]  peak shear stress [MPa] (mean +- std over seeds)  runs with a peak")
     m = res["mean"]
     for s, p, d, n, k in zip(m["normal_stress"], m["peak_mean"], m["peak_std"], m["runs"],
@@ -239,6 +256,8 @@ def _envelope(args) -> int:
     reused = sum(bool(r.get("reused")) for r in res["rows"])
     if reused:
         print(f"  {reused} of {len(res['rows'])} runs read back from {args.out} (--reuse)")
+    cached = sum(bool(r.get("cached")) for r in res["rows"])
+    print(f"  {cached} of {len(res['rows'])} runs read from the run cache")
     print(f"  -> {args.out}/envelope.csv, envelope.png")
     return 0
 
@@ -260,7 +279,8 @@ def _biaxial_envelope(args) -> int:
                                  f'a scene with test.kind = "brazilian" (it has'
                                  f' {br.test.kind!r})')
     res = biaxial_envelope(scene, s3, args.out, seeds=args.seeds, brazilian=br,
-                           workers=args.workers, dask=args.dask, reuse=args.reuse)
+                           workers=args.workers, dask=args.dask, reuse=args.reuse,
+                           cache=from_cli(args.no_cache))
     print("confining stress [MPa]  peak axial stress [MPa] (mean +- std over seeds)")
     m = res["mean"]
     for s, p, d, n in zip(m["confining_stress"], m["peak_axial_stress_mean"],
@@ -280,6 +300,8 @@ def _biaxial_envelope(args) -> int:
         print(f"  Brazilian tensile strength {b['tensile_strength_mean'] * 1e-6:.4g} +-"
               f" {b['tensile_strength_std'] * 1e-6:.3g} MPa (the fit's tension intercept"
               f" {-f['tension_intercept'] * 1e-6:.4g} MPa)")
+    cached = sum(bool(r.get("cached")) for r in res["rows"])
+    print(f"  {cached} of {len(res['rows'])} runs read from the run cache")
     print(f"  -> {args.out}/biaxial_envelope.csv, biaxial_envelope.json, biaxial_envelope.png")
     return 0
 
@@ -306,11 +328,13 @@ def _calibrate(args) -> int:
     from dfem.scene import load_scene
 
     scene = load_scene(args.scene, args.set)
-    r = calibrate(scene, args.target_ucs, args.out, param=args.param, workers=args.workers)
+    r = calibrate(scene, args.target_ucs, args.out, param=args.param, workers=args.workers,
+                  cache=from_cli(args.no_cache))
     print(
         f"{r['param']} = {r['value']:.6g} gives UCS {r['ucs'] * 1e-6:.4f} MPa (target"
         f" {r['target_ucs'] * 1e-6:.4f}, error {100 * r['relative_error']:.2f} %,"
-        f" {len(r['evaluations'])} UCS runs) -> {args.out}"
+        f" {len(r['evaluations'])} UCS runs, {r['runs_cached']} read from the run cache)"
+        f" -> {args.out}"
     )
     if "error" in r:
         print(f"not calibrated: {r['error']}", file=sys.stderr)
@@ -323,8 +347,12 @@ def _paper(args) -> int:
     only = args.only.split(",") if args.only else None
     r = run_paper(args.out, quick=args.quick, workers=args.workers, only=only,
                   normal_loading=args.normal_loading, seeds=args.seeds, reuse=args.reuse,
-                  sets=args.set)
+                  sets=args.set, cache=from_cli(args.no_cache))
     print(f"{len(r['studies'])} studies in {r['wall_time_s']:.0f} s -> {args.out}/report.md")
+    if r["run_cache"] is not None:
+        from dfem.labtests.runcache import report_text
+
+        print(report_text(r))
     return 0
 
 

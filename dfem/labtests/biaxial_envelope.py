@@ -107,6 +107,7 @@ def biaxial_envelope(
     progress: bool | None = None,
     pictures: bool = False,
     reuse: bool = False,
+    cache=None,
 ) -> dict:
     """Run the sweep, fit, write the files; returns ``{"rows", "mean", "fit", "brazilian"}``."""
     if scene.test.kind not in ("biaxial", "ucs"):
@@ -138,7 +139,7 @@ def biaxial_envelope(
             for k in range(seeds)
         ]
     out.mkdir(parents=True, exist_ok=True)
-    results = run_tasks(tasks, workers=workers, dask=dask, progress=progress)
+    results = run_tasks(tasks, workers=workers, dask=dask, progress=progress, cache=cache)
     return finish(scene, results[:n_bx], results[n_bx:], out)
 
 
@@ -161,6 +162,7 @@ def finish(scene: Scene, runs: list[dict], brazilian_runs: list[dict], out: Path
             "cycles": r["cycles"],
             "wall_time_s": r["wall_time_s"],
             "reused": bool(r.get("reused", False)),
+            "cached": bool(r.get("cached", False)),  # read from the run cache
         }
         for r in runs
     ]

@@ -46,8 +46,11 @@ def calibrate(
     max_runs: int = 10,
     workers: int | None = None,
     progress: bool | None = None,
+    cache=None,
 ) -> dict:
-    """Find ``param`` such that the UCS equals ``target_ucs`` [Pa] within ``tol``."""
+    """Find ``param`` such that the UCS equals ``target_ucs`` [Pa] within ``tol``.
+    ``cache``: a :class:`dfem.labtests.runcache.RunCache` (the UCS runs it holds are read
+    back; ``runs_cached`` counts them)."""
     if scene.test.kind != "ucs":
         raise DfemInputError("test.kind", scene.test.kind, 'calibration runs the "ucs" test')
     if not np.isfinite(target_ucs) or target_ucs <= 0:
@@ -59,15 +62,17 @@ def calibrate(
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
     evals: list[tuple[float, float]] = []
+    cached = []
 
     def run(values):
         tasks = [
             task(scene, {param: float(v)}, out / f"run_{len(evals) + i:02d}")
             for i, v in enumerate(values)
         ]
-        res = run_tasks(tasks, workers=workers, progress=progress)
+        res = run_tasks(tasks, workers=workers, progress=progress, cache=cache)
         for v, r in zip(values, res, strict=True):
             evals.append((float(v), float(r["ucs"])))
+            cached.append(bool(r.get("cached")))
         return [r["ucs"] for r in res]
 
     lo, hi = 0.5 * p0, 1.5 * p0
@@ -110,6 +115,7 @@ def calibrate(
         "relative_error": abs(best[1] - target_ucs) / target_ucs,
         "converged": abs(best[1] - target_ucs) <= tol * target_ucs,
         "evaluations": [{"value": v, "ucs": u} for v, u in sorted(evals)],
+        "runs_cached": sum(cached),
     }
     if not bracketed:
         u = [e[1] for e in evals]

@@ -79,11 +79,14 @@ def envelope(
     progress: bool | None = None,
     pictures: bool = False,
     reuse: bool = False,
+    cache=None,
 ) -> dict:
     """Run the sweep and write envelope.csv / envelope.png; returns the table as a dict.
 
     ``reuse``: runs already finished in ``outdir`` with the same scene and dfem version are
-    read back instead of run again (an interrupted or extended sweep goes on where it was)."""
+    read back instead of run again (an interrupted or extended sweep goes on where it was).
+    ``cache``: a :class:`dfem.labtests.runcache.RunCache`; its finished runs are read back
+    (the rows say ``cached``)."""
     if scene.test.kind != "direct_shear":
         raise DfemInputError("test.kind", scene.test.kind, 'an envelope needs "direct_shear"')
     check_seeds(seeds)
@@ -91,7 +94,7 @@ def envelope(
     tasks = envelope_tasks(scene, normal_stresses, out, seeds=seeds, pictures=pictures,
                            reuse=reuse)
     out.mkdir(parents=True, exist_ok=True)
-    results = run_tasks(tasks, workers=workers, dask=dask, progress=progress)
+    results = run_tasks(tasks, workers=workers, dask=dask, progress=progress, cache=cache)
     return envelope_finish(scene, results, out)
 
 
@@ -140,6 +143,8 @@ def envelope_finish(scene: Scene, results: list[dict], out: Path) -> dict:
             "wall_time_s": r["wall_time_s"],
             # read back from an earlier sweep into the same folder (--reuse), not run again
             "reused": bool(r.get("reused", False)),
+            # read from the run cache (dfem.labtests.runcache), not run again
+            "cached": bool(r.get("cached", False)),
         }
         for r in results
     ]

@@ -114,6 +114,7 @@ def run_paper(
     seeds: int = 1,
     reuse: bool = False,
     sets: list[str] | None = None,
+    cache=None,
 ) -> dict:
     """Run the studies into ``outdir``; ``normal_loading`` is the direct shear studies'
     ``test.normal_loading``: "platen" (the default, the template's servo platen),
@@ -135,8 +136,19 @@ def run_paper(
     ``sets`` (``KEY=VALUE``, as ``dfem run --set``): a set-up applied to every scene of the
     studies after the study's own settings, e.g. ``test.shear_box="rising"`` or
     ``tessellation.kind="trigon"``; keys under ``test.`` go to the direct shear scenes
-    only, the others to the UCS calibration as well (the same synthetic rock)."""
+    only, the others to the UCS calibration as well (the same synthetic rock).
+
+    ``cache`` (a :class:`dfem.labtests.runcache.RunCache`): every run it holds is read
+    back, every run made is filed in it. With a cache, ``only`` reruns the named studies
+    (their runs are made again and refiled) and takes the others from the cache (running
+    what it lacks), so the report stays complete; without one, ``only`` runs and reports
+    the named studies alone."""
     check_seeds(seeds)
+    if only is not None:
+        bad = sorted(set(only) - {"ucs", *DS_STUDIES})
+        if bad:
+            raise DfemInputError("--only", ",".join(only),
+                                 "comma-separated studies out of ucs, " + ", ".join(DS_STUDIES))
     user = list(sets or [])
     user_ucs = [x for x in user if not x.strip().startswith("test.")]
     out = Path(outdir)
@@ -150,7 +162,12 @@ def run_paper(
     t_all = time.perf_counter()
 
     def want(name):
-        return only is None or name in only
+        return only is None or name in only or cache is not None
+
+    def cache_for(name):  # the named studies of --only are made again
+        if cache is None:
+            return None
+        return cache.refreshing() if only is not None and name in only else cache
 
     pending: list = []  # (study, label, scene, folder, tasks), run together below
 
@@ -158,8 +175,11 @@ def run_paper(
         sc = _ds(base + [f'test.normal_loading="{normal_loading}"'] + sets + user)
         sub = out / name / label
         entry = {"label": label}
-        pending.append((entry, sc, sub, envelope_tasks(sc, stresses, sub, seeds=seeds,
-                                                       reuse=reuse)))
+        tasks = envelope_tasks(sc, stresses, sub, seeds=seeds, reuse=reuse)
+        if cache is not None:
+            for t in tasks:
+                t["cache"] = cache_for(name).spec()
+        pending.append((entry, sc, sub, tasks))
         return entry
 
     for name, aperture in (("open_joints", 1e-4), ("closed_joints", 0.0)):
@@ -227,6 +247,7 @@ def run_paper(
                 workers=1,  # beside the direct shear pool (run_paper runs both at once)
                 progress=progress,
                 max_runs=4 if quick else 10,
+                cache=cache_for("ucs"),
             )
         except DfemInputError as exc:  # the target is outside what the cohesion can reach
             cal = {
@@ -249,6 +270,13 @@ def run_paper(
             for r in e["rows"] if not e.get("same_runs_as")]
     results["runs_reused"] = sum(bool(r.get("reused")) for r in rows)
     results["runs"] = len(rows)
+    # read from the run cache: the direct shear runs and the calibration's UCS runs
+    results["runs_cached"] = sum(bool(r.get("cached")) for r in rows)
+    if cal is not None:
+        results["ucs_runs"] = len(cal["evaluations"])
+        results["ucs_runs_cached"] = int(cal.get("runs_cached", 0))
+    results["run_cache"] = None if cache is None else str(cache.root)
+    results["only"] = only
     results["checks"] = checks(results)
     figures(results, out)
     (out / "results.json").write_text(json.dumps(results, indent=2, default=float) + "\n")
@@ -276,7 +304,7 @@ def _run_all(pending, workers, progress, side_job=None):
     from concurrent.futures import ProcessPoolExecutor
     from multiprocessing import get_context
 
-    from dfem.labtests.sweep import _bar, run_task
+    from dfem.labtests.sweep import _bar, one_thread, run_task
 
     def key(t):
         return json.dumps([t["scene"], t["sets"]], sort_keys=True, default=str)
@@ -284,7 +312,9 @@ def _run_all(pending, workers, progress, side_job=None):
     unique: dict = {}  # scene key -> the first task with it (the one that runs)
     for _, _, _, tasks in pending:
         for t in tasks:
-            unique.setdefault(key(t), t)
+            first = unique.setdefault(key(t), t)
+            if (t.get("cache") or {}).get("refresh"):  # --only names a study that has it
+                first["cache"] = t["cache"]
     todo = sorted(unique, key=lambda k: _cost(unique[k]), reverse=True)
     n = workers or os.cpu_count() or 1
     side = None
@@ -292,7 +322,7 @@ def _run_all(pending, workers, progress, side_job=None):
         done = {k: run_task(unique[k]) for k in _bar(todo, progress)}
         side = side_job() if side_job else None
     else:
-        with ProcessPoolExecutor(max_workers=min(n, len(todo)),
+        with ProcessPoolExecutor(max_workers=min(n, len(todo)), initializer=one_thread,
                                  mp_context=get_context("spawn")) as pool:
             futs = [pool.submit(run_task, unique[k]) for k in todo]
             side = side_job() if side_job else None
@@ -497,6 +527,10 @@ def report(results: dict) -> str:
            f" {s['lloyd_iterations']} Lloyd steps, mass scaling"
            f" {'on' if s['mass_scaling'] else 'off'}.")
     )
+    if results.get("run_cache") is not None:
+        from dfem.labtests.runcache import report_text
+
+        lines += ["", report_text(results)]
     if results.get("runs_reused"):
         lines += [
             "",

@@ -31,13 +31,31 @@ def run_task(task: dict) -> dict:
         if done is not None:
             done["overrides"] = task["sets"]
             return done
+    cache, key = _cache_of(task, scene)
+    if cache is not None:
+        hit = cache.get(key, task["outdir"])
+        if hit is not None:
+            hit["overrides"] = task["sets"]
+            return hit
     cpu0 = time.process_time()
     res = run_scene(scene, task.get("outdir"), progress=False, pictures=task.get("pictures", False))
     # CPU seconds of the whole run in this process (set-up, loop, outputs): unlike the loop's
     # wall time it does not grow when other work shares the cores
     res["process_cpu_s"] = time.process_time() - cpu0
     res["overrides"] = task["sets"]
+    if cache is not None:  # finished: filed whole (dfem.labtests.runcache)
+        cache.put(key, task["outdir"])
     return res
+
+
+def _cache_of(task: dict, scene):
+    """(RunCache, key) of a task with a run cache and an output folder, else (None, None)."""
+    from dfem.labtests.runcache import RunCache, run_key
+
+    cache = RunCache.from_spec(task.get("cache"))
+    if cache is None or not task.get("outdir"):
+        return None, None
+    return cache, run_key(scene, pictures=task.get("pictures", False))
 
 
 def finished_run(outdir, scene) -> dict | None:
@@ -82,15 +100,19 @@ def run_tasks(
     dask: str | None = None,
     progress: bool | None = None,
     keep_going: bool = False,
+    cache=None,
 ) -> list[dict]:
     """Run every task; results in task order.
 
     ``workers``: local processes (default: the number of cores, at most the task count);
     ``dask``: the address of a dask distributed scheduler (e.g. ``tcp://127.0.0.1:8786``),
     which takes precedence. ``keep_going``: a failed run gives an ``{"error": ...}`` result
-    (:func:`run_task_or_error`) instead of raising.
+    (:func:`run_task_or_error`) instead of raising. ``cache``: a
+    :class:`dfem.labtests.runcache.RunCache` for the tasks that name none.
     """
     fn = run_task_or_error if keep_going else run_task
+    if cache is not None:
+        tasks = [t if t.get("cache") else {**t, "cache": cache.spec()} for t in tasks]
     if dask:
         from distributed import Client
 
@@ -101,12 +123,22 @@ def run_tasks(
     if n <= 1:
         return [fn(t) for t in _bar(tasks, progress)]
     # spawn: a forked child would inherit the parent's OpenMP/TBB thread pool state
-    with ProcessPoolExecutor(max_workers=n, mp_context=get_context("spawn")) as pool:
+    with ProcessPoolExecutor(max_workers=n, mp_context=get_context("spawn"),
+                             initializer=one_thread) as pool:
         futs = [pool.submit(fn, t) for t in tasks]
         out = []
         for f in _bar(futs, progress):
             out.append(f.result())
         return out
+
+
+def one_thread() -> None:
+    """Process pool initializer: one numba thread in each worker process. The sweep's
+    parallelism is across runs, so a worker with numba's default pool (a thread per core)
+    would start threads that only compete with the other workers for the same cores. Set
+    before numba is imported in the worker (a spawned process imports it with the first
+    run); ``solver.threads = 1`` of every task keeps it at one if numba came first."""
+    os.environ["NUMBA_NUM_THREADS"] = "1"
 
 
 def _gather(futures, client, progress):
