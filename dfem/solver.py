@@ -390,7 +390,8 @@ class Solver:
             n = min(chunk, steps - done)
             with warnings.catch_warnings():  # see zones_and_nodes_ser: expected at compile
                 warnings.simplefilter("ignore", NumbaPerformanceWarning)
-                k, status = ks.run_steps(n, self.dt, par, *args, self.acc,
+                # None: the serial pass alone is compiled (dfem.kernels.step.zone_pass)
+                k, status = ks.run_steps(n, self.dt, True if par else None, *args, self.acc,
                                          self.energy0 + floor, self.guard_factor)
             done += k
             state.step += k

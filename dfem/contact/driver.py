@@ -66,7 +66,8 @@ def _chunks(solver, state, contacts, steps, chunk, callback, par):
         solver.contact_arrays = contacts.kernel_args()
         args = list(solver._kernel_args(state))
         args[4] = solver.contact_arrays  # the contact slot of run_steps
-        k, status = ks.run_steps(n, solver.dt, par, *args, solver.acc,
+        # None: the serial pass alone is compiled (dfem.kernels.step.zone_pass)
+        k, status = ks.run_steps(n, solver.dt, True if par else None, *args, solver.acc,
                                  solver.energy0 + floor, solver.guard_factor)
         done += k
         state.step += k

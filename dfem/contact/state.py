@@ -292,7 +292,8 @@ class Contacts:
         return (self.ci, self.cp, self.cs, self.cm, self.cside, self.cfo, et["edge_nodes"],
                 et["edge_next"], et["edge_prev"], et["node_bwd"], et["node_fwd"], self.x_ref,
                 et["bnodes"], self.params, self.ctr, self.crow_in, self.crow_out,
-                self.cnb, self.cnw, self.cdf)
+                self.cnb, self.cnw, self.cdf) + (
+                    (kc.PARALLEL_MARK,) if self.params[kc.P_PAR] != 0.0 else ())
 
     #: the values of ``solver.contact_integration``
     INTEGRATIONS = ("lumped", "consistent")

@@ -27,7 +27,7 @@ fused).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit, prange, types
 from numba.extending import overload
 
 from dfem.contact.laws import FAIL_NONE, MODE_OPEN, coulomb_update
@@ -636,6 +636,46 @@ def max_disp2(node_x, x_ref, bnodes):
 
 @njit(cache=True, error_model="numpy")
 def contact_step(node_x, node_v, node_fc, contacts):
+    """:func:`contact_step_in` with the choice between the parallel and the serial contact
+    loop made at run time (``params[P_PAR]``): both are compiled."""
+    contact_step_in(node_x, node_v, node_fc, contacts, True)
+
+
+#: the last element of a parallel run's contact tuple (:meth:`Contacts.kernel_args`): a
+#: 21-tuple makes the step loop compile the parallel contact loop, a serial run's 20-tuple
+#: the serial one alone (the parallel loop is the longest compilation of the contacts)
+PARALLEL_MARK = np.zeros(0, np.int8)
+
+
+def contact_loop(parallel, use_par, n, node_x, node_v, node_fc, edges, ci, cp, cs, cm, cside,
+                 cfo, dt, step, time, rin, rout, scatter):
+    """:func:`contact_forces_par` if ``use_par`` else :func:`contact_forces_ser`; with
+    ``parallel = None`` (a serial run) the serial loop, chosen at compile time."""
+    raise NotImplementedError("only callable from numba-compiled code")
+
+
+@overload(contact_loop, jit_options={"cache": True})
+def _contact_loop_ov(parallel, use_par, n, node_x, node_v, node_fc, edges, ci, cp, cs, cm,
+                     cside, cfo, dt, step, time, rin, rout, scatter):
+    if isinstance(parallel, types.NoneType):
+        def serial(parallel, use_par, n, node_x, node_v, node_fc, edges, ci, cp, cs, cm, cside,
+                   cfo, dt, step, time, rin, rout, scatter):
+            return contact_forces_ser(n, node_x, node_v, node_fc, edges, ci, cp, cs, cm, cside,
+                                      cfo, dt, step, time, rin, rout, scatter)
+        return serial
+
+    def either(parallel, use_par, n, node_x, node_v, node_fc, edges, ci, cp, cs, cm, cside,
+               cfo, dt, step, time, rin, rout, scatter):
+        if use_par:
+            return contact_forces_par(n, node_x, node_v, edges, ci, cp, cs, cm, cside, cfo,
+                                      dt, step, time)
+        return contact_forces_ser(n, node_x, node_v, node_fc, edges, ci, cp, cs, cm, cside,
+                                  cfo, dt, step, time, rin, rout, scatter)
+    return either
+
+
+@njit(cache=True, error_model="numpy")
+def contact_step_in(node_x, node_v, node_fc, contacts, parallel):
     """THE per-step contact call (slot of :func:`dfem.kernels.interactions.interaction_forces`).
 
     ``contacts = (ci, cp, cs, cm, cside, cfo, edge_nodes, edge_next, edge_prev, node_bwd,
@@ -649,9 +689,12 @@ def contact_step(node_x, node_v, node_fc, contacts):
     the chunk and :meth:`dfem.contact.state.Contacts.refresh` rebuilds). Returns nothing:
     the elastic energy stored in the contacts is :func:`contact_stored` of the same arrays
     (the step loop books it after its last step).
+
+    ``parallel``: None compiles the serial contact loop alone (a serial run), a bool both
+    (the loop then chosen by ``params[P_PAR]``).
     """
     (ci, cp, cs, cm, cside, cfo, edge_nodes, edge_next, edge_prev, node_bwd, node_fwd, x_ref,
-     bnodes, params, ctr, rin, rout, cnb, cnw, cdf) = contacts
+     bnodes, params, ctr, rin, rout, cnb, cnw, cdf) = contacts[:20]
     n = ctr[C_COUNT]
     dt = params[P_DT]
     step = ctr[C_STEP]
@@ -662,12 +705,9 @@ def contact_step(node_x, node_v, node_fc, contacts):
     # consistent integration (P_CONS): every force first, then the correction, then the
     # scatter
     cons = params[P_CONS] > 0.0
-    if params[P_PAR] != 0.0:
-        nt, nsh, w, nl = contact_forces_par(n, node_x, node_v, edges, ci, cp, cs, cm, cside,
-                                            cfo, dt, step, time)
-    else:
-        nt, nsh, w, nl = contact_forces_ser(n, node_x, node_v, node_fc, edges, ci, cp, cs, cm,
-                                            cside, cfo, dt, step, time, rin, rout, not cons)
+    nt, nsh, w, nl = contact_loop(parallel, params[P_PAR] != 0.0, n, node_x, node_v, node_fc,
+                                  edges, ci, cp, cs, cm, cside, cfo, dt, step, time, rin, rout,
+                                  not cons)
     if cons:
         consistent_forces(n, cp, cfo, cnb, cnw, cdf)
     if params[P_PAR] != 0.0 or cons:
@@ -700,6 +740,9 @@ def contact_forces(node_x, node_v, node_fc, contacts):
 def _contact_forces_ov(node_x, node_v, node_fc, contacts):
     if len(contacts) == 0:
         return lambda node_x, node_v, node_fc, contacts: None
+    if len(contacts) == 20:  # a serial run (no PARALLEL_MARK): the serial loop alone
+        return lambda node_x, node_v, node_fc, contacts: contact_step_in(
+            node_x, node_v, node_fc, contacts, None)
     return lambda node_x, node_v, node_fc, contacts: contact_step(node_x, node_v, node_fc,
                                                                   contacts)
 

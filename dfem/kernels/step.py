@@ -21,7 +21,8 @@ work of all forces equals the change of the half-step kinetic energy exactly.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit, prange, types
+from numba.extending import overload
 
 from dfem.kernels.contacts import contact_stored, contacts_pending
 from dfem.kernels.interactions import interaction_forces, pressure_forces
@@ -550,6 +551,32 @@ def place_slaves(body_q, body_v, body_node_ptr, slave_r, node_x, node_v):
             node_v[i, 1] = body_v[b, 1] + om * rx
 
 
+def zone_pass(parallel, zones, nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, acc, last):
+    """The zone and node pass of one step: :func:`zones_and_nodes_par` or
+    :func:`zones_and_nodes_ser`. ``parallel = None`` (a serial run) is a compile-time
+    choice: the parallel pass, the longest compilation of the step, is then not compiled at
+    all. A bool is a run-time choice (both compiled)."""
+    raise NotImplementedError("only callable from numba-compiled code")
+
+
+@overload(zone_pass, jit_options={"cache": True})
+def _zone_pass_ov(parallel, zones, nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, acc, last):
+    if isinstance(parallel, types.NoneType):
+        def serial(parallel, zones, nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, acc, last):
+            zones_and_nodes_ser(zones, nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, acc,
+                                last)
+        return serial
+
+    def either(parallel, zones, nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, acc, last):
+        if parallel:
+            zones_and_nodes_par(zones, nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, acc,
+                                last)
+        else:
+            zones_and_nodes_ser(zones, nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, acc,
+                                last)
+    return either
+
+
 # nogil: the chunk runs without Python's lock, so that a VTU frame can be compressed and
 # written on another thread meanwhile (dfem.io.vtu.FrameWriter); nothing here touches
 # Python objects
@@ -598,12 +625,7 @@ def run_steps(nsteps, dt, parallel, zones, nodes, bodies, springs, contacts, loa
         # the last one, or one after which the contact layer asks for Python (its flag
         # is raised in interaction_forces above). A guard stop (below) leaves them stale.
         last = step == nsteps - 1 or contacts_pending(contacts)
-        if parallel:
-            zones_and_nodes_par(zones, nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, acc,
-                                last)
-        else:
-            zones_and_nodes_ser(zones, nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, acc,
-                                last)
+        zone_pass(parallel, zones, nodes, dt, dkind, alpha, cvisc, use_fc, use_fl, acc, last)
         bodies_update(bodies, node_x, node_v, node_fc, node_fl, node_fe, dt, dkind, alpha,
                       cvisc, acc)
         ke = acc[E_KIN_HALF]
