@@ -170,6 +170,8 @@ def _parser() -> argparse.ArgumentParser:
     d = sub.add_parser("demo", help="the default direct shear test (k = 0.5, closed joints, 1 MPa)")
     d.add_argument("-o", "--out", default="out/demo")
     d.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    sub.add_parser("compile", help="compile the numba kernels once (about a minute), ahead"
+                   " of the first run")
     g = sub.add_parser("meshes", help="regenerate meshes/ from the scene files in examples/")
     g.add_argument("--check", action="store_true", help="compare instead of writing")
     return p
@@ -395,6 +397,11 @@ def main(argv: list[str] | None = None) -> int:
             return _paper(args)
         if args.command == "demo":
             return _demo(args.out, args.set)
+        if args.command == "compile":
+            from dfem.warmup import compile_kernels
+
+            compile_kernels()
+            return 0
         if args.command == "meshes":
             return _meshes(args.check)
     except DfemInputError as exc:

@@ -58,3 +58,28 @@ def configure() -> str | None:
     if cfg is not None:  # numba imported before dfem: its config has read the environment
         cfg.CACHE_DIR = path
     return path
+
+
+def numba_cache_dir() -> Path | None:
+    """The folder numba caches into now (None: the ``__pycache__`` folders beside the
+    source files)."""
+    path = os.environ.get("NUMBA_CACHE_DIR")
+    cfg = sys.modules.get("numba.core.config")
+    if cfg is not None and getattr(cfg, "CACHE_DIR", None):
+        path = cfg.CACHE_DIR
+    return Path(path) if path else None
+
+
+def kernels_cached(root: Path = PACKAGE) -> bool:
+    """True if numba's cache holds the step loop (``dfem.kernels.step.run_steps``) of this
+    source: a run then loads its kernels instead of compiling them. numba files a function
+    under a sub-folder named after the absolute folder of its source file, so each checkout
+    has its own entries."""
+    step = (Path(root) / "kernels" / "step.py").resolve()
+    base = numba_cache_dir()
+    if base is None:
+        where = step.parent / "__pycache__"
+    else:  # as numba.core.caching._CacheLocator.get_suitable_cache_subpath names it
+        sub = str(step.parent)
+        where = base / f"{step.parent.name}_{hashlib.sha1(sub.encode()).hexdigest()}"
+    return any(where.glob("step.run_steps-*.nbi"))

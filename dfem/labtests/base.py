@@ -248,6 +248,19 @@ def _snapshot(obj) -> dict:
             if isinstance(v, np.ndarray | int | float | bool | type(None) | dict | list)}
 
 
+def _say_if_compiling() -> None:
+    """One line on stderr when numba's cache lacks the kernels (the first run of a dfem
+    source compiles them for a minute or more: say so rather than sit silent)."""
+    import sys
+
+    from dfem import jit_cache
+
+    if not jit_cache.kernels_cached():
+        print("dfem: compiling the numba kernels (the first run of this dfem source; about a"
+              " minute, cached for later runs; `dfem compile` does it ahead)", file=sys.stderr,
+              flush=True)
+
+
 def _warm_up(lab) -> None:
     """Compile every kernel of the loop (or load it from numba's cache) before the timed
     loop, so that ``wall_time_s`` excludes JIT compilation as result.json promises.
@@ -317,6 +330,7 @@ def run_lab(
     bar = _progress(progress, lab.max_steps, scene.title or scene.test.kind)
     loop = 0.0
     ckpt = int(checkpoint_every or 0) if outdir is not None else 0
+    _say_if_compiling()
     _warm_up(lab)  # JIT compilation (or loading the on-disk cache) out of the timed loop
     try:
         if restored is None:
