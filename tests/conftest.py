@@ -8,3 +8,14 @@ import pytest
 @pytest.fixture(autouse=True)
 def _own_run_cache(tmp_path_factory, monkeypatch):
     monkeypatch.setenv("DFEM_RUN_CACHE", str(tmp_path_factory.mktemp("run_cache")))
+
+
+def pytest_configure(config):
+    """With pytest-xdist (``-n 2``): the controller compiles the kernels once (or loads
+    them) before the workers start, so they do not compile the same kernels side by side
+    on both cores, and numba's cache (one folder, dfem.jit_cache) is filled by one process."""
+    workers = getattr(config.option, "numprocesses", None)
+    if workers and not hasattr(config, "workerinput"):
+        from dfem.warmup import compile_kernels
+
+        compile_kernels()

@@ -125,12 +125,22 @@ def report(case: str, **values) -> None:
 
     print(f"[verification] {case}: " + ", ".join(f"{k}={v:.3e}" if isinstance(v, float)
                                                else f"{k}={v}" for k, v in values.items()))
+    import fcntl
+    import os
+
     path = Path(__file__).resolve().parents[1] / "out" / "verification" / "mechanics.json"
     path.parent.mkdir(parents=True, exist_ok=True)
-    data = json.loads(path.read_text()) if path.exists() else {}
-    data[case] = {k: (float(v) if isinstance(v, float | np.floating) else v)
-                  for k, v in values.items()}
-    path.write_text(json.dumps(data, indent=1, sort_keys=True))
+    # the suite's processes (pytest -n) add their cases to the same file: one at a time
+    # (a lock), and each write whole (a temporary file renamed), so no case is lost and no
+    # reader sees a file cut short
+    with open(path.with_suffix(".lock"), "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        data = json.loads(path.read_text()) if path.exists() else {}
+        data[case] = {k: (float(v) if isinstance(v, float | np.floating) else v)
+                      for k, v in values.items()}
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(json.dumps(data, indent=1, sort_keys=True))
+        os.replace(tmp, path)
 
 
 def rock(plane: str = "strain"):
