@@ -162,3 +162,14 @@ def test_paper_reads_back_and_only_reruns_one_study(tmp_path):
     assert one["checks"] == first["checks"]
     assert "`--only closed_joints` made its runs again" in (tmp_path / "c" / "report.md"
                                                             ).read_text()
+
+
+def test_only_names_a_study(tmp_path):
+    import pytest
+
+    from dfem.errors import DfemInputError
+    from dfem.labtests.paper import run_paper
+
+    with pytest.raises(DfemInputError, match="--only"):
+        run_paper(tmp_path, quick=True, only=["persistance"], cache=RunCache(tmp_path / "c"))
+    assert not (tmp_path / "report.md").exists()
