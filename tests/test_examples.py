@@ -13,7 +13,11 @@ SCRIPTS = sorted((ROOT / "examples").glob("*.py"))
 
 @pytest.mark.parametrize("script", SCRIPTS, ids=[s.name for s in SCRIPTS])
 def test_example_runs(script, tmp_path):
-    env = {**os.environ, "DFEM_EXAMPLE_SMALL": "1", "DFEM_EXAMPLE_OUT": str(tmp_path)}
+    # PYTHONPATH: the scripts import this checkout's dfem, not whichever one is installed
+    # (a script's own folder comes first on its path, not the checkout's root)
+    env = {**os.environ, "DFEM_EXAMPLE_SMALL": "1", "DFEM_EXAMPLE_OUT": str(tmp_path),
+           "PYTHONPATH": os.pathsep.join([str(ROOT), *filter(None, [os.environ.get(
+               "PYTHONPATH")])])}
     r = subprocess.run(
         [sys.executable, str(script)],
         capture_output=True,
