@@ -5,11 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.dfem-installed
 OUT ?= out
 
-<<<<<<< HEAD
-.PHONY: demo test bench peers lint meshes clean
-=======
-.PHONY: demo test bench lint meshes docs clean
->>>>>>> site
+.PHONY: demo test bench peers lint meshes docs compile clean
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -18,13 +14,15 @@ $(BIN)/python:
 # Reinstall only when the package metadata changes (editable install: code edits need nothing).
 $(STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e ".[test,docs]"
+	$(BIN)/dfem compile
 	touch $(STAMP)
 
 demo: $(STAMP)
 	$(BIN)/dfem demo -o $(OUT)/demo
 
+# both cores (pytest-xdist, at most two processes); the workers share numba's cache
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n auto --maxprocesses 2
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run.py $(BENCH_ARGS)
@@ -49,6 +47,10 @@ lint: $(STAMP)
 # The documentation site into docs/_build/html; any warning fails the build.
 docs: $(STAMP)
 	$(BIN)/python -m sphinx -W --keep-going -q -b html docs docs/_build/html
+
+# the numba kernels, compiled once per dfem source (the install step does it too)
+compile: $(STAMP)
+	$(BIN)/dfem compile
 
 meshes: $(STAMP)
 	$(BIN)/dfem meshes

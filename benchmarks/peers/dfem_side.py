@@ -4,7 +4,7 @@ Timed: ``Solver.run(state, steps)`` (dfem's compiled step loop: corotational zon
 node update, energy books, guards; damping "none"), after a throw-away solver has loaded
 or compiled the kernels and ``warm`` untimed steps have run. Not timed: the model build,
 the solver's set-up, the compile. Also the zone pass alone
-(:func:`dfem.kernels.zones.zone_forces_soa`, one thread), the kernel the step calls.
+(:func:`dfem.mechanics.kernels.zones.zone_forces_soa`, one thread), the kernel the step calls.
 """
 
 from __future__ import annotations

@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-import dfem.contact  # noqa: F401  (the contact package first: it imports the kernels in order)
+import dfem.mechanics.contact  # noqa: F401  (the contact package first: it imports the kernels in order)
 from dfem.errors import require
 from dfem.mechanics.kernels import contact_layout as kc
 

@@ -107,6 +107,7 @@ def biaxial_envelope(
     progress: bool | None = None,
     pictures: bool = False,
     reuse: bool = False,
+    cache=None,
 ) -> dict:
     """Run biaxial tests at several confining stresses and fit Mohr-Coulomb.
 
@@ -176,7 +177,7 @@ def biaxial_envelope(
             for k in range(seeds)
         ]
     out.mkdir(parents=True, exist_ok=True)
-    results = run_tasks(tasks, workers=workers, dask=dask, progress=progress)
+    results = run_tasks(tasks, workers=workers, dask=dask, progress=progress, cache=cache)
     return finish(scene, results[:n_bx], results[n_bx:], out)
 
 
@@ -199,6 +200,7 @@ def finish(scene: Scene, runs: list[dict], brazilian_runs: list[dict], out: Path
             "cycles": r["cycles"],
             "wall_time_s": r["wall_time_s"],
             "reused": bool(r.get("reused", False)),
+            "cached": bool(r.get("cached", False)),  # read from the run cache
         }
         for r in runs
     ]

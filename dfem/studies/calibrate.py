@@ -69,6 +69,7 @@ def calibrate(
     max_runs: int = 10,
     workers: int | None = None,
     progress: bool | None = None,
+    cache=None,
 ) -> dict:
     """Find the value of a scene key that gives a target UCS.
 
@@ -95,6 +96,9 @@ def calibrate(
         Local processes for the bracketing runs.
     progress : bool or None
         Show a progress bar; None: only on a terminal.
+    cache : RunCache or None
+        A :class:`dfem.studies.runcache.RunCache`: the UCS runs it holds are read back
+        (``runs_cached`` counts them), the others filed in it.
 
     Returns
     -------
@@ -114,15 +118,17 @@ def calibrate(
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
     evals: list[tuple[float, float]] = []
+    cached = []
 
     def run(values):
         tasks = [
             task(scene, {param: float(v)}, out / f"run_{len(evals) + i:02d}")
             for i, v in enumerate(values)
         ]
-        res = run_tasks(tasks, workers=workers, progress=progress)
+        res = run_tasks(tasks, workers=workers, progress=progress, cache=cache)
         for v, r in zip(values, res, strict=True):
             evals.append((float(v), float(r["ucs"])))
+            cached.append(bool(r.get("cached")))
         return [r["ucs"] for r in res]
 
     lo, hi, f_lo, f_hi = _bracket(
@@ -154,6 +160,7 @@ def calibrate(
         "relative_error": abs(best[1] - target_ucs) / target_ucs,
         "converged": abs(best[1] - target_ucs) <= tol * target_ucs,
         "evaluations": [{"value": v, "ucs": u} for v, u in sorted(evals)],
+        "runs_cached": sum(cached),
     }
     if not bracketed:
         u = [e[1] for e in evals]

@@ -79,6 +79,7 @@ def envelope(
     progress: bool | None = None,
     pictures: bool = False,
     reuse: bool = False,
+    cache=None,
 ) -> dict:
     """Run a direct shear test at several normal stresses: the strength envelope.
 
@@ -109,6 +110,9 @@ def envelope(
     reuse : bool
         Read back runs already finished in ``outdir`` with the same scene and dfem version
         instead of running them again.
+    cache : RunCache or None
+        A :class:`dfem.studies.runcache.RunCache`: its finished runs are read back (the
+        rows say ``cached``), the others filed in it.
 
     Returns
     -------
@@ -125,7 +129,7 @@ def envelope(
     tasks = envelope_tasks(scene, normal_stresses, out, seeds=seeds, pictures=pictures,
                            reuse=reuse)
     out.mkdir(parents=True, exist_ok=True)
-    results = run_tasks(tasks, workers=workers, dask=dask, progress=progress)
+    results = run_tasks(tasks, workers=workers, dask=dask, progress=progress, cache=cache)
     return envelope_finish(scene, results, out)
 
 
@@ -174,6 +178,8 @@ def envelope_finish(scene: Scene, results: list[dict], out: Path) -> dict:
             "wall_time_s": r["wall_time_s"],
             # read back from an earlier sweep into the same folder (--reuse), not run again
             "reused": bool(r.get("reused", False)),
+            # read from the run cache (dfem.studies.runcache), not run again
+            "cached": bool(r.get("cached", False)),
         }
         for r in results
     ]

@@ -74,6 +74,7 @@ def run_paper(
     sets: list[str] | None = None,
     against: str | Path | None = None,
     names: tuple[str, str] = ("this run", "against"),
+    cache=None,
 ) -> dict:
     """Run the studies into ``outdir``; ``normal_loading`` is the direct shear studies'
     ``test.normal_loading``: "platen" (the default, the template's servo platen),
@@ -99,8 +100,15 @@ def run_paper(
 
     ``against``: the folder of another finished ``dfem paper`` run (its results.json);
     every figure draws its entries beside this run's (dashed, same colour per case), named
-    ``names`` = (this run's, the other's) in the legends."""
+    ``names`` = (this run's, the other's) in the legends.
+
+    ``cache`` (a :class:`dfem.studies.runcache.RunCache`): every run it holds is read
+    back, every run made is filed in it. With a cache, ``only`` reruns the named studies
+    (their runs are made again and refiled) and takes the others from the cache (running
+    what it lacks), so the report stays complete; without one, ``only`` runs and reports
+    the named studies alone."""
     check_seeds(seeds)
+    _check_only(only)
     other = _against(against, names)
     user = list(sets or [])
     user_ucs = [x for x in user if not x.strip().startswith("test.")]
@@ -115,7 +123,9 @@ def run_paper(
     t_all = time.perf_counter()
 
     def want(name):
-        return only is None or name in only
+        return only is None or name in only or cache is not None
+
+    cache_for = _cache_for(cache, only)
 
     pending: list = []  # (study, label, scene, folder, tasks), run together below
 
@@ -123,18 +133,23 @@ def run_paper(
         sc = _ds(base + [f'test.normal_loading="{normal_loading}"'] + sets + user)
         sub = out / name / label
         entry = {"label": label, "strength": strength(sc)}
-        pending.append((entry, sc, sub, envelope_tasks(sc, stresses, sub, seeds=seeds,
-                                                       reuse=reuse)))
+        tasks = envelope_tasks(sc, stresses, sub, seeds=seeds, reuse=reuse)
+        if cache is not None:
+            for t in tasks:
+                t["cache"] = cache_for(name).spec()
+        pending.append((entry, sc, sub, tasks))
         return entry
 
     results["studies"].update(_studies(env, want, quick))
 
     def run_ucs():
-        return _calibrate_ucs(base, user_ucs, quick, out, progress)
+        return _calibrate_ucs(base, user_ucs, quick, out, progress, cache_for("ucs"))
 
     cal = _run_all(pending, workers, progress, run_ucs if want("ucs") else None)
     if cal is not None:
         results["studies"] = {"ucs": cal, **results["studies"]}
+    results["run_cache"] = None if cache is None else str(cache.root)
+    results["only"] = only
     return _finish(results, out, t_all, other, against, names)
 
 
@@ -173,8 +188,27 @@ def _studies(env, want, quick: bool) -> dict:
     return studies
 
 
+def _check_only(only) -> None:
+    """``--only``: names out of the paper's studies (an input error naming it otherwise)."""
+    if only is not None:
+        bad = sorted(set(only) - {"ucs", *DS_STUDIES})
+        if bad:
+            raise DfemInputError("--only", ",".join(only),
+                                 "comma-separated studies out of ucs, " + ", ".join(DS_STUDIES))
+
+
+def _cache_for(cache, only):
+    """study name -> the run cache its runs use: None without a cache; the studies named by
+    ``--only`` are made again (a refreshing cache: never read, still filed)."""
+    def cache_for(name):
+        if cache is None:
+            return None
+        return cache.refreshing() if only is not None and name in only else cache
+    return cache_for
+
+
 def _calibrate_ucs(base: list[str], user_ucs: list[str], quick: bool, out: Path,
-                   progress) -> dict:
+                   progress, cache=None) -> dict:
     """The UCS calibration of the flaw cohesion (section 5): 4.1 MPa."""
     sc = _ucs_scene(
         base
@@ -198,6 +232,7 @@ def _calibrate_ucs(base: list[str], user_ucs: list[str], quick: bool, out: Path,
             workers=1,  # beside the direct shear pool (run_paper runs both at once)
             progress=progress,
             max_runs=4 if quick else 10,
+            cache=cache,
         )
     except DfemInputError as exc:  # the target is outside what the cohesion can reach
         cal = {
@@ -221,6 +256,12 @@ def _finish(results: dict, out: Path, t_all: float, other: dict | None = None,
             for r in e["rows"] if not e.get("same_runs_as")]
     results["runs_reused"] = sum(bool(r.get("reused")) for r in rows)
     results["runs"] = len(rows)
+    # read from the run cache: the direct shear runs and the calibration's UCS runs
+    results["runs_cached"] = sum(bool(r.get("cached")) for r in rows)
+    cal = results["studies"].get("ucs")
+    if isinstance(cal, dict):
+        results["ucs_runs"] = len(cal["evaluations"])
+        results["ucs_runs_cached"] = int(cal.get("runs_cached", 0))
     results["checks"] = checks(results)
     if other is not None:
         results["against"] = {"folder": str(against), "names": list(names),
@@ -279,7 +320,7 @@ def _run_all(pending, workers, progress, side_job=None):
     from concurrent.futures import ProcessPoolExecutor
     from multiprocessing import get_context
 
-    from dfem.studies.sweep import _bar, run_task
+    from dfem.studies.sweep import _bar, one_thread, run_task
 
     def key(t):
         return json.dumps([t["scene"], t["sets"]], sort_keys=True, default=str)
@@ -287,7 +328,9 @@ def _run_all(pending, workers, progress, side_job=None):
     unique: dict = {}  # scene key -> the first task with it (the one that runs)
     for _, _, _, tasks in pending:
         for t in tasks:
-            unique.setdefault(key(t), t)
+            first = unique.setdefault(key(t), t)
+            if (t.get("cache") or {}).get("refresh"):  # --only names a study that has it
+                first["cache"] = t["cache"]
     todo = sorted(unique, key=lambda k: _cost(unique[k]), reverse=True)
     n = workers or os.cpu_count() or 1
     side = None
@@ -295,7 +338,7 @@ def _run_all(pending, workers, progress, side_job=None):
         done = {k: run_task(unique[k]) for k in _bar(todo, progress)}
         side = side_job() if side_job else None
     else:
-        with ProcessPoolExecutor(max_workers=min(n, len(todo)),
+        with ProcessPoolExecutor(max_workers=min(n, len(todo)), initializer=one_thread,
                                  mp_context=get_context("spawn")) as pool:
             futs = [pool.submit(run_task, unique[k]) for k in todo]
             side = side_job() if side_job else None

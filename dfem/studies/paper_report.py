@@ -81,6 +81,10 @@ def _report_head(results: dict, s: dict, n_seeds: int) -> list[str]:
            f" {s['lloyd_iterations']} Lloyd steps, mass scaling"
            f" {'on' if s['mass_scaling'] else 'off'}.")
     )
+    if results.get("run_cache") is not None:
+        from dfem.studies.runcache import report_text
+
+        lines += ["", report_text(results)]
     if results.get("runs_reused"):
         lines += [
             "",
