@@ -139,6 +139,9 @@ def biaxial_envelope(
         Render each run's pictures.
     reuse : bool
         Read back runs already finished in ``outdir`` instead of running them again.
+    cache : RunCache or None
+        A :class:`dfem.studies.runcache.RunCache`: its finished runs are read back, the
+        others filed in it.
 
     Returns
     -------
