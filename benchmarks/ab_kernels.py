@@ -3,7 +3,7 @@
 Run: ``.venv/bin/python benchmarks/ab_kernels.py --old REV [--rounds N] [--json FILE]
 [--threads N] [--set KEY=VALUE ...]``.
 
-This machine's speed drifts by up to 1.5x within minutes (2026-12-21), so
+This machine's speed drifts by up to 1.5x within minutes, so
 two versions timed in separate processes, even alternately, are compared at different
 host speeds. Here ``dfem`` at git revision ``REV`` is extracted into a temporary folder as
 a package ``dfem_old`` (its imports rewritten), both versions build

@@ -177,7 +177,7 @@ def direct_shear_cycle():
 
 DOC = ROOT / "docs" / "performance.md"
 BEGIN, END = "<!-- bench_contacts:begin -->", "<!-- bench_contacts:end -->"
-HEADING = """## Contacts (issue 4)
+HEADING = """## Contacts
 
 `benchmarks/bench_contacts.py` (run by `make bench`; JSON in
 `benchmarks/results/contacts.json`). Targets: at most 50 ns per active contact-cycle on one

@@ -1,5 +1,5 @@
 """Where the cycle time goes on the paper's direct shear specimen, and dfem's all-in cost
-against the bare kernel (issue 8, items 1 and 4).
+against the bare kernel.
 
 Run: ``.venv/bin/python benchmarks/bench_cycle.py [--quick]`` (part of ``make bench``).
 Writes ``benchmarks/results/cycle.json`` and the table between the ``bench_cycle`` markers
@@ -197,10 +197,10 @@ def main():
     }
     split["rest"] = t_all - sum(split.values())
     # the reference is the faster of the two bare kernels: the scalar one of bench_zones.py
-    # and the vectorised one (dfem's zone pass, branch-free node update), since 2026-12-21
-    # faster than the scalar one; "what this machine can do at best" (issue 8, item 4)
+    # and the vectorised one (dfem's zone pass, branch-free node update), which is
+    # faster than the scalar one: "what this machine can do at best"
     bare_best = min(best["bare"], best["bare_vec"])
-    # the host's speed drifts over minutes (2026-12-21: up to 1.5x in one A/B run), so
+    # the host's speed drifts over minutes (up to 1.5x in one A/B run), so
     # the best part and the best segment may come from different moments; the ratio of
     # each round (its segment against the bare kernels timed just before it) does not
     per_round = [g["all_in"] / min(g["bare"], g["bare_vec"]) for g in rounds]
@@ -304,7 +304,7 @@ def threads_compare():
 
 DOC = ROOT / "docs" / "performance.md"
 BEGIN, END = "<!-- bench_cycle:begin -->", "<!-- bench_cycle:end -->"
-HEADING = "## Where the cycle time goes: the paper's direct shear specimen (issue 8)"
+HEADING = "## Where the cycle time goes: the paper's direct shear specimen"
 
 
 def write_table(res: dict) -> None:

@@ -1,5 +1,5 @@
 """Cost of the whole cycle against model size: the paper's direct shear test in ever larger
-specimens, 1e3 to 1e6 zones (issue 8, item 1).
+specimens, 1e3 to 1e6 zones.
 
 Run: ``.venv/bin/python benchmarks/bench_scaling.py [--quick]`` (part of ``make bench``;
 ``--quick`` or ``DFEM_BENCH_QUICK=1``: 1e3 and 1e4 zones only). Writes
@@ -8,7 +8,7 @@ docs/performance.md.
 
 Each size is ``examples/direct_shear.toml`` with the specimen scaled (aspect 2:1, the joint
 on the shear plane at mid-height), the same 7 mm Voronoi blocks and the example's zones
-(2 mm since 2026-12-13; 2.5 mm when this benchmark was written), 20 Lloyd
+(2 mm; 2.5 mm when this benchmark was written), 20 Lloyd
 relaxation steps (set here, whatever the example uses: the example had 100 when this was
 written, 5 since; 20 keeps the tessellation of ~15,000 blocks near a minute, and block
 shapes do not change the cost of a cycle), built by the direct shear template (box,
@@ -181,7 +181,7 @@ def main():
 
 DOC = ROOT / "docs" / "performance.md"
 BEGIN, END = "<!-- bench_scaling:begin -->", "<!-- bench_scaling:end -->"
-HEADING = "## Cost against model size (issue 8)"
+HEADING = "## Cost against model size"
 
 
 def _parts(r: dict) -> str:

@@ -1,5 +1,5 @@
 """dfem's explicit run to equilibrium against scikit-fem's implicit static solve, time to
-the same accuracy, on the elastic verification cases (issue 8, item 4).
+the same accuracy, on the elastic verification cases.
 
 Run: ``.venv/bin/python benchmarks/bench_skfem.py [--quick]`` (part of ``make bench``).
 Writes ``benchmarks/results/skfem.json`` and the table between the ``bench_skfem`` markers
@@ -162,7 +162,7 @@ def main():
 
 DOC = ROOT / "docs" / "performance.md"
 BEGIN, END = "<!-- bench_skfem:begin -->", "<!-- bench_skfem:end -->"
-HEADING = "## Explicit against implicit on the elastic cases (issue 8)"
+HEADING = "## Explicit against implicit on the elastic cases"
 
 
 def write_table(res: dict) -> None:

@@ -5,8 +5,8 @@ Run: ``.venv/bin/python benchmarks/bench_zone_pass.py [--rounds N] [--json FILE]
 
 Builds ``examples/direct_shear.toml`` as ``dfem run`` does (one thread), consolidates and
 shears it for 3,000 cycles, then times, on that state, ``n`` calls in one compiled loop of
-:func:`dfem.mechanics.kernels.zones.zone_forces_scatter` (one loop over the zones, the serial step
-until 2026-12-21) and of :func:`dfem.mechanics.kernels.zones.zone_forces_soa` (gather, vectorised
+:func:`dfem.mechanics.kernels.zones.zone_forces_scatter` (one loop over the zones, the former serial
+step) and of :func:`dfem.mechanics.kernels.zones.zone_forces_soa` (gather, vectorised
 pass, scatter: the serial step since), interleaved, ``--rounds`` times each, and checks
 that their forces and strain energies are bit-identical.
 """

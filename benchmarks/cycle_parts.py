@@ -19,7 +19,7 @@ state as the whole cycle and nothing it does leaks into the next measurement:
   damping, nothing else) on the model's own zones;
 * ``bare_vec``: the same work written for AVX2 (:func:`bare_kernel_vec`): dfem's
   vectorised zone pass and a branch-free node update. Since dfem's own zone pass became
-  vectorised (2026-12-21) the scalar bare kernel is no longer the best this machine can
+  vectorised the scalar bare kernel is no longer the best this machine can
   do, so the all-in ratio of ``bench_cycle.py`` is taken against the faster of the two.
 """
 

@@ -9,7 +9,7 @@ Run: ``.venv/bin/python benchmarks/junction_contacts.py [--seed 3] [--grading 0.
    no contact with a rigid body carrying that side, i.e. nothing holds that half-edge off
    the shear box wall.
 2. The band model sheared step by step through the window where, before the junction fix
-   of 2026-12-21 (docs/theory.md, "Junction nodes on the outline"), a wall contact
+   (docs/theory.md, "Junction nodes on the outline"), a wall contact
    appeared late with a deep overlap: for each step the shear stress, the kinetic energy,
    the contact count and the deepest unbonded overlap. Prints the steps where the count
    changes and the largest shear stress of the window.

@@ -1,4 +1,4 @@
-"""Does slowing the platen during bond-failure bursts make the UCS quasi-static? (issue 8)
+"""Does slowing the platen during bond-failure bursts make the UCS quasi-static?
 
 An experiment, not a template option. The UCS default's peak changes with the platen
 velocity on some tessellations (seed 2: 5.063 MPa at 0.01 m/s, 4.648 at 0.005). The

@@ -1,4 +1,4 @@
-"""Strength scaling on the full-size example scenes (issue 5, "Scaling").
+"""Strength scaling on the full-size example scenes (docs/labtests.md, "Scaling").
 
 Doubling the flaw cohesion, tensile strength and the normal stress together should double
 the direct shear peak (the Coulomb / tension-cutoff laws are homogeneous of degree one in

@@ -1,4 +1,4 @@
-"""Speed against error of the direct shear and UCS templates (issue 8, item 2).
+"""Speed against error of the direct shear and UCS templates.
 
 For each case (direct shear at 0.3, 1.2 and 2.4 MPa with k = 0 and k = 0.5; the UCS) the
 peak of the template's default settings and of a converged reference (finer zones and a

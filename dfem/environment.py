@@ -1,9 +1,10 @@
 """What a run ran on: the libraries and the machine, for ``result.json`` and
 ``summary.json`` (key ``environment``).
 
-Why: the same dfem revision and scene gave a direct shear peak of 1.507641 MPa on
-2026-12-14 and 1.498004 MPa on 2026-12-21 (-0.64 %; docs/performance.md, "The zone pass
-vectorised"), with nothing of dfem changed in between. A Voronoi assembly's failure is
+Why: the same dfem revision and scene gave a direct shear peak of 1.507641 MPa in
+one environment and 1.498004 MPa in a freshly installed one (-0.64 %;
+docs/performance.md, "The zone pass vectorised"), with nothing of dfem changed in between.
+A Voronoi assembly's failure is
 sensitive to the last bits of its set-up (meshing, assembly, sums in numpy), and those
 moved with the freshly installed libraries or the host's CPU. ``dfem_version`` and
 ``scene_sha256`` say what was asked; this says where the answer came from, so that a

@@ -139,8 +139,8 @@ def test_bond_holds_past_the_end_of_its_flaw():
     The upper block slides 0.6 mm along the 20 mm flaw edges as one rigid step, so the end
     node of each block ends up 0.6 mm (3 % of the edge, past the 2 % corner rounding) beyond
     the vertex of the edge it is glued to. The bond is elastic there (tau = ks u = 0.6 GPa <
-    c = 1 GPa): every contact must stay bonded with the same shear stress. Until 2026-12-13
-    the two end points opened at the fixed rounding length instead, which broke the bonds
+    c = 1 GPa): every contact must stay bonded with the same shear stress. Without the
+    bond fix the two end points opened at the fixed rounding length instead, which broke the bonds
     at a flaw's free end by geometry, not by the law (the doubled-strength UCS then fell 11 %
     short of twice the UCS, docs/theory.md 10.4)."""
     mesh, model, c = _setup(nx=5)

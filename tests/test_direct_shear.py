@@ -71,8 +71,8 @@ def test_persistent_joint_peak_is_friction(loading):
 
 def test_persistent_joint_does_not_snag_at_block_junctions():
     """The example specimen (7 mm blocks, 2 mm zones) with k = 1 on Voronoi seed 3 at
-    0.9 MPa: a Voronoi vertex lies on the joint there, and until the corner rules of
-    2026-12-13 (docs/theory.md 10.4, "Snags at block junctions") a node of the lower half
+    0.9 MPa: a Voronoi vertex lies on the joint there, and without the corner rules
+    (docs/theory.md 10.4, "Snags at block junctions") a node of the lower half
     caught on the side face of an upper block, and the shear stress rose from 0.99 to
     1.156 sigma_n tan 30 between 0.4 and 0.85 mm (this test on the old kernel). Checked over
     the whole sliding stretch, not only at the peak, so a snag anywhere shows."""
@@ -258,7 +258,7 @@ def test_tilting_platen_carries_no_moment():
 def test_every_outline_side_facing_a_box_wall_has_a_wall_contact(sets):
     """A node where flaws meet the specimen's outline has a coincident neighbour block at
     distance 0 that faces only its flaw side; the box wall beyond the outline must still
-    take the outline side. Until 2026-12-21 detection tried only the closest block, so
+    take the outline side. When detection tried only the closest block (before the junction fix),
     such nodes (2 on the left face of seed 3, between the upper wall's contacts 1.9 mm
     apart) had no wall contact and could sink into the wall."""
     from dfem.labtests.direct_shear import outline_wall_sides

@@ -1,5 +1,5 @@
 """Quasi-static by construction: halving each template's default loading velocity changes
-the peak by under 2 % (issue 5, item 5).
+the peak by under 2 %.
 
 The suite runs coarse versions of the example scenes (12 mm blocks for the direct shear,
 9 mm for the Brazilian disc) so that each pair of runs takes seconds; the

@@ -58,7 +58,7 @@ def plot_tessellation(tess, mesh=None, path: str | Path | None = None, *, title:
 
 
 # ---------------------------------------------------------------------------- run plots
-# (issue 6) Each takes plain arrays / dicts named like the history.csv columns of the scene
+# Each takes plain arrays / dicts named like the history.csv columns of the scene
 # contract, SI units in, engineering units on the axes (MPa, mm), and returns the figure;
 # with ``path`` it is also saved and closed.
 

@@ -286,7 +286,7 @@ def write_run_pictures(folder, model, state, contacts=None, history=None, kind: 
         if kind in ("ucs", "biaxial") and "axial_stress" in h and "axial_strain" in h:
             _safely(written, "stress_strain.png", _plot_to, out / "stress_strain.png",
                     plot.plot_stress_strain, h, title=title)
-        # until 2026-12-22 the Brazilian test wrote no curve: its history has no axial
+        # the Brazilian test once wrote no curve: its history has no axial
         # columns, and docs/output.md promised one
         if kind == "brazilian" and "tensile_stress" in h and "diametral_strain" in h:
             _safely(written, "stress_strain.png", _plot_to, out / "stress_strain.png",

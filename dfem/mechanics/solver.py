@@ -4,7 +4,7 @@ Central difference in velocity-Verlet form (``v(t+dt/2) = v(t-dt/2) + dt F/m``,
 ``x(t+dt) = x(t) + dt v(t+dt/2)``), run in chunks of many steps per compiled call
 (:func:`dfem.mechanics.kernels.step.run_steps`). See docs/theory.md for the equations.
 
-Contact hook (issue 4): the contact layer adds its forces inside the kernel loop (slot
+Contact hook: the contact layer adds its forces inside the kernel loop (slot
 :func:`dfem.mechanics.kernels.interactions.interaction_forces`) and its stiffness here through
 :meth:`Solver.add_stiffness_contribution`, so the critical time step includes it.
 """
@@ -133,11 +133,11 @@ class Solver:
         # passes (zone rows, per-DOF mass): built by _derived when what they come from is a
         # different object, not at every _kernel_args call
         self._derived_src: tuple = ()
-        #: the Contacts of issue 4, set by :func:`dfem.mechanics.contact.driver.attach`; when given,
+        #: the Contacts, set by :func:`dfem.mechanics.contact.driver.attach`; when given,
         #: :meth:`run` delegates to :func:`dfem.mechanics.contact.driver.run_with_contacts`
         self.contacts = None
         #: arrays handed, as one tuple, to the contact slot of the kernel loop
-        #: (:func:`dfem.mechanics.kernels.interactions.interaction_forces`); empty until issue 4
+        #: (:func:`dfem.mechanics.kernels.interactions.interaction_forces`); empty without contacts
         self.contact_arrays: tuple = ()
         self._servo = None  # the servo table, made by _update_time_step (_build_servo)
         self._update_time_step()
@@ -390,7 +390,7 @@ class Solver:
                 self._record(state)
         chunk = int(history_every or steps or 1)
         require(chunk > 0, "history_every", history_every, "an integer > 0")
-        if self.contacts is not None:  # issue 4: broad-phase refresh between chunks
+        if self.contacts is not None:  # contacts: broad-phase refresh between chunks
             from dfem.mechanics.contact.driver import run_with_contacts
 
             return run_with_contacts(self, state, self.contacts, steps, chunk=chunk,

@@ -22,7 +22,7 @@ ROUND_FRAC = 0.02
 #: this close to a vertex of its target may pass to the edge on the other side of it. It
 #: must exceed the steps between neighbouring blocks of a sliding face and the contact
 #: overlaps (tens of um on the 1.6-2 mm boundary edges of the direct shear specimen); at
-#: ROUND_FRAC (2 %, 32-40 um, until 2026-12-13) a node that met the front face of a block
+#: ROUND_FRAC (2 %, 32-40 um, its former value) a node that met the front face of a block
 #: 50-70 um above the block's bottom stayed on the face while the block slid over it, a
 #: snag that held a persistent joint up to 16 % above its friction line (theory.md 10.4)
 VERTEX_FRAC = 0.1

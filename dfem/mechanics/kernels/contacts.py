@@ -211,7 +211,7 @@ def contact_one_from(c, s0, tx0, ty0, ln0, gap0, dus0, pre, node_x, node_v, edge
     # past a corner and off every edge: open. Not a bonded point: its elastic shear
     # displacement (tau / ks, up to c / ks = 60 um on Table 1's flaws, twice that with
     # doubled strengths) carries a node at a flaw's end past the vertex it is glued to;
-    # opening it there (as until 2026-12-13) broke bonds at a fixed length, not by the
+    # opening it there (as the kernel once did) broke bonds at a fixed length, not by the
     # law, and the doubled-strength UCS came out 11 % short of twice the UCS
     if bonded0 == 0 and beyond > ROUND_FRAC * ln:
         gap = max(gap, beyond)

@@ -77,7 +77,7 @@ def _seg_dist(x, y, e, edge_nodes, node_x):
 #: direction) (1 face to face, 0 perpendicular). A node in the notch where two blocks meet
 #: takes the face it slides on, not the side face of the next block that is as close. The
 #: term only breaks near-ties (at most 2 ALIGN_WEIGHT ALIGN_FRAC = 5 % of the edge
-#: length): with the whole edge length (ALIGN_FRAC = 1, until 2026-12-13) it outweighed
+#: length): with the whole edge length (ALIGN_FRAC = 1, its former value) it outweighed
 #: real distances, and a node 15 um below a sliding block's bottom edge took that block's
 #: side face 200 um away, a snag that held a persistent joint 14 % above its friction
 #: line (docs/theory.md 10.4)
@@ -360,7 +360,7 @@ def detect(node_x, bnodes, node_block, node_bwd, node_fwd, edge_nodes, edge_bloc
         # taking the free sides that face it: a node where flaws meet the specimen's outline
         # has a coincident neighbour block at distance 0 that faces only its flaw side, and
         # the block beyond the outline (a shear box wall, a platen) must still get the
-        # outline side (until 2026-12-21 only the closest block was tried, so such nodes had
+        # outline side (when only the closest block was tried, so such nodes had
         # no wall contact and could sink into the wall)
         # (a stable sort: equally close blocks in the order they were found)
         for u in np.argsort(cand_k[:nc], kind="mergesort"):

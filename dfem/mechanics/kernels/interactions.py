@@ -1,4 +1,4 @@
-"""Interaction forces between nodes: the per-step slot for connectors and (issue 4) contacts.
+"""Interaction forces between nodes: the per-step slot for connectors and contacts.
 
 The time-stepping loop (:func:`dfem.mechanics.kernels.step.run_steps`) calls
 :func:`interaction_forces` once per step, after the zone forces and before the node and
@@ -8,7 +8,7 @@ slaved nodes) and ADDS its forces into ``node_fc`` (n, 2) [N/m], which the node 
 and then zeroes. Forces added to a slaved node are reduced to its rigid body's force and
 torque. The work of ``node_fc`` is booked as ``W_contact`` in the energy balance.
 
-The contact kernel of issue 4 goes here: add its arrays to the ``contacts`` tuple, call it
+The contact kernel goes here: add its arrays to the ``contacts`` tuple, call it
 next to :func:`spring_forces`, and give the solver its stiffness through
 ``Solver.add_stiffness_contribution`` so the critical time step includes it.
 """

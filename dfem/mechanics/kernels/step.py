@@ -3,7 +3,7 @@
 One step (central difference, velocity-Verlet form), with t the time of ``node_x``:
 
 1. zone forces from ``node_x(t)`` (corotational CST, :mod:`dfem.mechanics.kernels.zones`);
-2. interaction forces (springs now, contacts of issue 4 later) into ``node_fc``
+2. interaction forces (springs and contacts) into ``node_fc``
    (:func:`dfem.mechanics.kernels.interactions.interaction_forces`: THE contact slot);
 3. follower pressures into ``node_fl``;
 4. deformable nodes: F = zone + contact + load + static external forces; damping;
@@ -464,7 +464,7 @@ def run_steps(nsteps, dt, parallel, zones, nodes, bodies, springs, contacts, loa
             status = STATUS_CONTACTS
         if status != STATUS_OK or step == nsteps - 1:
             # the contacts' stored energy of this (last) step, from the arrays it wrote:
-            # the same sum the contact loop formed every step until 2026-12-14
+            # the same sum the contact loop once formed every step
             acc[E_SPRING] += contact_stored(contacts)
             return step + 1, status
     return nsteps, STATUS_OK
