@@ -30,7 +30,7 @@ PATTERNS = [
     # a date: "(2026-12-21)", "on 2026-12-22", "until 2026-12-13 22:21"
     ("ISO date", re.compile(r"\b20\d\d-\d\d-\d\d\b"), "all"),
     # a period number used as a time: "since 17", "before 19" (not "since 0.3 MPa")
-    ("period number", re.compile(r"\b(?:since|before|until|after) (?:session )?1\d\b(?![.,]?\d)"
+    ("period number", re.compile(r"\b(?:since|before|until|after) (?:session )?1\d\b(?![.,:]?\d)"
                                  r"(?!\s*(?:%|mm|um|MPa|s\b|x\b|zones|seeds|cycles|blocks))",
                                  re.I), "all"),
 ]
@@ -54,13 +54,13 @@ def process_words(text: str, *, docs: bool) -> list[tuple[int, str, str]]:
     ``docs`` also applies the patterns meant for prose pages only.
     """
     hits = []
-    for n, line in enumerate(text.splitlines(), 1):
-        for name, pattern, where in PATTERNS:
-            if where == "docs" and not docs:
-                continue
-            for m in pattern.finditer(line):
-                hits.append((n, name, m.group(0)))
-    return hits
+    for name, pattern, where in PATTERNS:
+        if where == "docs" and not docs:
+            continue
+        # on the whole text, so that "issue\n4" broken across a line is found too
+        for m in pattern.finditer(text):
+            hits.append((text.count("\n", 0, m.start()) + 1, name, m.group(0)))
+    return sorted(hits)
 
 
 def _allowed(rel: str, line: str) -> bool:
@@ -72,6 +72,7 @@ def test_scanner_finds_planted_words():
         "measured in session 20", "Contacts (issue 4)", "issue 8, item 2", "issue #3",
         "The zone pass vectorised (2026-12-21)", "until 2026-12-13 22:21", "since 17,",
         "before 19 the example", "earlier sessions wrote", "issues 5 and 8",
+        "over issue\n4's target",
     ]
     for s in planted:
         assert process_words(s, docs=True), s
@@ -83,7 +84,8 @@ def test_scanner_finds_planted_words():
 def test_scanner_leaves_ordinary_text():
     for s in ["the issue here is the damping", "since 0.3 MPa", "before 12 mm of shear",
               "after 15 % of the peak", "since 2.5 mm zones", "commit 9458ce5",
-              "GitHub issue threads of numba", "version 0.4.0", "seed 17"]:
+              "GitHub issue threads of numba", "version 0.4.0", "seed 17",
+              "until 17:39, so"]:
         assert not process_words(s, docs=True), s
 
 
