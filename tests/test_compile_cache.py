@@ -103,3 +103,14 @@ def test_a_serial_run_does_not_compile_the_parallel_passes():
     c.set_run(lab.solver.dt, parallel=True)
     args = c.kernel_args()
     assert len(args) == 21 and args[-1] is kc.PARALLEL_MARK
+
+
+def test_dfem_compile_builds_every_test_kind():
+    """dfem compile finds the example scenes and warms each test kind (a moved module
+    that lost the path to examples/ would warm none and report 'ready' at once)."""
+    import io
+
+    from dfem.labtests.warmup import compile_kernels
+
+    times = compile_kernels(out=io.StringIO())
+    assert set(times) == {"direct_shear", "ucs", "biaxial", "brazilian"}

@@ -14,7 +14,7 @@ import sys
 import time
 from pathlib import Path
 
-EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"  # the checkout's examples/
 COARSE = ["output.vtu_every=0", "solver.threads=1"]
 #: the scenes whose kernels are compiled: (example file, coarse-specimen overrides)
 SCENES = (
