@@ -52,6 +52,21 @@ SETUPS = {
     "trigon_cal_T05": {"tessellation.kind": "trigon", "materials.flaw.cohesion": 1.44584e6,
                        "materials.flaw.tensile_strength": 0.5e6},
     "trigon_rising": {"tessellation.kind": "trigon", "test.shear_box": "rising"},
+    # the recommended set-up (examples/direct_shear_recommended.toml on the paper's scene):
+    # Trigon, Eq. 7's flaw stiffness, linear softening, the cohesion calibrated to 4.1 MPa
+    "recommended": {"tessellation.kind": "trigon", "materials.flaw.normal_stiffness": "auto",
+                    "materials.flaw.shear_stiffness": "auto",
+                    "materials.flaw.softening": "linear",
+                    "materials.flaw.fracture_energy_tension": 2.0,
+                    "materials.flaw.fracture_energy_shear": 20.0,
+                    "materials.flaw.cohesion": 847544.0},
+    "recommended_T05": {"tessellation.kind": "trigon", "materials.flaw.normal_stiffness": "auto",
+                        "materials.flaw.shear_stiffness": "auto",
+                        "materials.flaw.softening": "linear",
+                        "materials.flaw.fracture_energy_tension": 2.0,
+                        "materials.flaw.fracture_energy_shear": 20.0,
+                        "materials.flaw.cohesion": 847544.0,
+                        "materials.flaw.tensile_strength": 0.5e6},
     # the flaws only in a band of 0.3 H about the shear plane, whole elastic blocks outside
     # (an encapsulated specimen whose damage is confined to the band)
     "band_whole": {"tessellation.band_width": 0.015, "tessellation.outer": "whole"},
