@@ -1,8 +1,10 @@
 """No words about how the work on dfem was organised in its docs, tests, benchmarks or code.
 
-A reader cannot look up "session 17", "issue 8, item 2" or a dated notice: a page states
-what dfem does now, and a comment or tolerance explains itself by its reason. History
-belongs in CHANGELOG.md, which is not scanned here except for the word "session".
+A reader cannot look up a numbered period of the development, a numbered work item or a
+dated notice: a page states what dfem does now, and a comment or tolerance explains itself
+by its reason. History belongs in CHANGELOG.md, which is not scanned here except for the
+word for such periods. (The planted examples below are assembled from pieces, so that this
+file itself does not hold them.)
 
 The scanner is :func:`process_words`; the tests below run it on the repository's files and
 on planted strings, so a broken pattern fails here too.
@@ -19,15 +21,15 @@ ROOT = Path(__file__).resolve().parents[1]
 
 #: (name, pattern, where it applies: "all" or "docs" = Markdown pages and README files)
 PATTERNS = [
-    # a numbered period of the development: "session 17", "sessions 9-11"
+    # a numbered period of the development (the word followed by a number or a range)
     ("numbered session", re.compile(r"\bsessions?\s+\d+", re.I), "all"),
     # the word itself in prose ("this session", "earlier sessions"); in code it also names
     # gmsh's own session object (gmsh_session), so it is checked in the pages only
     ("session", re.compile(r"\bsessions?\b", re.I), "docs"),
-    # a reference to the project's own issue tracker: "issue 8", "(issue 4)", "issue #3",
-    # "issues 5 and 8", "issue 8's"
+    # a reference to the project's own tracker: the word followed by a number, in
+    # parentheses, with "#", in the plural, or with a possessive
     ("issue number", re.compile(r"\bissues?\s+#?\d+", re.I), "all"),
-    # a date: "(2026-12-21)", "on 2026-12-22", "until 2026-12-13 22:21"
+    # an ISO date (year-month-day), in parentheses or after "on" / "until"
     ("ISO date", re.compile(r"\b20\d\d-\d\d-\d\d\b"), "all"),
     # a period number used as a time: "since 17", "before 19" (not "since 0.3 MPa")
     ("period number", re.compile(r"\b(?:since|before|until|after) (?:session )?1\d\b(?![.,:]?\d)"
@@ -67,18 +69,22 @@ def _allowed(rel: str, line: str) -> bool:
     return any(rel == path and text in line for path, text, _why in ALLOWLIST)
 
 
+W, I = "ses" + "sion", "iss" + "ue"  # the words, assembled (see the module docstring)
+DATE = "-".join(["2026", "12", "21"])
+
+
 def test_scanner_finds_planted_words():
     planted = [
-        "measured in session 20", "Contacts (issue 4)", "issue 8, item 2", "issue #3",
-        "The zone pass vectorised (2026-12-21)", "until 2026-12-13 22:21", "since 17,",
-        "before 19 the example", "earlier sessions wrote", "issues 5 and 8",
-        "over issue\n4's target",
+        f"measured in {W} 20", f"Contacts ({I} 4)", f"{I} 8, item 2", f"{I} #3",
+        f"The zone pass vectorised ({DATE})", f"until {DATE} 22:21", "since 17,",
+        "before 19 the example", f"earlier {W}s wrote", f"{I}s 5 and 8",
+        f"over {I}\n4's target",
     ]
     for s in planted:
         assert process_words(s, docs=True), s
     # the prose-only word is not flagged in code, where gmsh's session object lives
     assert not process_words("gmsh = gmsh_session()", docs=False)
-    assert process_words("a gmsh session here", docs=True)
+    assert process_words(f"a gmsh {W} here", docs=True)
 
 
 def test_scanner_leaves_ordinary_text():
@@ -90,8 +96,8 @@ def test_scanner_leaves_ordinary_text():
 
 
 def test_scanner_reports_the_line():
-    hits = process_words("first line\nsecond, session 22\n", docs=True)
-    assert (2, "numbered session", "session 22") in hits
+    hits = process_words(f"first line\nsecond, {W} 22\n", docs=True)
+    assert (2, "numbered session", f"{W} 22") in hits
 
 
 @pytest.mark.parametrize("path", scanned_files(), ids=lambda p: str(p.relative_to(ROOT)))

@@ -19,13 +19,13 @@ ROOT = HERE.parents[1]
 
 
 def main() -> None:
-    from dfem.meshing.scene_mesh import mesh_scene
-    from dfem.mechanics.contact.driver import run_with_contacts
     from dfem.io.render import write_run_pictures
     from dfem.labtests.base import contact_laws, elastic
     from dfem.mechanics.builder import ModelBuilder
-    from dfem.scene import load_scene
+    from dfem.mechanics.contact.driver import run_with_contacts
     from dfem.mechanics.solver import Solver
+    from dfem.meshing.scene_mesh import mesh_scene
+    from dfem.scene import load_scene
 
     scene = load_scene(ROOT / "examples/direct_shear.toml")
     meshed = mesh_scene(scene)
