@@ -30,20 +30,16 @@ import math
 
 import numpy as np
 
-SERIES_30 = [
-    "materials.flaw.friction_angle=30.0",
-    "materials.flaw.tensile_strength=1.0e6",
-    "materials.joint.friction_angle=30.0",
-    "materials.joint.cohesion=0.0",
-    "materials.joint.tensile_strength=0.0",
-    "joints.0.persistence=1.0",
-]
+from dfem.studies.paper_scenes import SERIES_30
+
+#: the sections 6-8 strengths of the paper's studies, with the joint made persistent
+K1 = [*SERIES_30, "joints.0.persistence=1.0"]
 
 
 def measure(scene_path: str, normal_stress: float, sets: list[str], to: float) -> dict:
     from dfem import build_test, load_scene, run_test
 
-    sc = load_scene(scene_path, ["output.vtu_every=0", "solver.threads=1"] + SERIES_30
+    sc = load_scene(scene_path, ["output.vtu_every=0", "solver.threads=1"] + K1
                     + [f"test.normal_stress={normal_stress}",
                        f"test.max_shear_displacement={to}"] + sets)
     lab = build_test(sc)

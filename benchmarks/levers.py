@@ -60,13 +60,6 @@ SETUPS = {
                     "materials.flaw.fracture_energy_tension": 2.0,
                     "materials.flaw.fracture_energy_shear": 20.0,
                     "materials.flaw.cohesion": 847544.0},
-    "recommended_T05": {"tessellation.kind": "trigon", "materials.flaw.normal_stiffness": "auto",
-                        "materials.flaw.shear_stiffness": "auto",
-                        "materials.flaw.softening": "linear",
-                        "materials.flaw.fracture_energy_tension": 2.0,
-                        "materials.flaw.fracture_energy_shear": 20.0,
-                        "materials.flaw.cohesion": 847544.0,
-                        "materials.flaw.tensile_strength": 0.5e6},
     # the flaws only in a band of 0.3 H about the shear plane, whole elastic blocks outside
     # (an encapsulated specimen whose damage is confined to the band)
     "band_whole": {"tessellation.band_width": 0.015, "tessellation.outer": "whole"},
@@ -78,6 +71,9 @@ SETUPS = {
                          "materials.flaw.fracture_energy_shear": 75.0,
                          "test.shear_box": "rising"},
 }
+
+# the recommended set-up with the flaws' tensile strength halved (the section 7 pair)
+SETUPS["recommended_T05"] = {**SETUPS["recommended"], "materials.flaw.tensile_strength": 0.5e6}
 
 
 def _floats(s: str) -> list[float]:
