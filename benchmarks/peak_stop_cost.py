@@ -6,8 +6,9 @@ cases one after the other in this process; not part of ``make bench``). ``--json
 
 The cases, each at the example's 1 MPa and k = 0.5: the paper's set-up
 (examples/direct_shear.toml) stopped at 2 mm of shear (the fixed length of dfem 0.1) and
-run to its confirmed peak (dfem.labtests.peak), and Trigon blocks at Table 1's stiffness
-(examples/direct_shear_trigon.toml) the same two ways. The ratios are to the first case's
+run to its confirmed peak (dfem.labtests.peak), Trigon blocks at Table 1's stiffness
+(examples/direct_shear_trigon.toml) and the recommended set-up
+(examples/direct_shear_recommended.toml) the same two ways. The ratios are to the first case's
 loop time, measured in this one process, so the machine's load is shared by all.
 """
 
@@ -30,9 +31,12 @@ CASES = [
     ("voronoi (paper's set-up), to 2 mm", "direct_shear.toml",
      ["test.max_shear_displacement=2e-3"]),
     ("voronoi (paper's set-up), to its peak", "direct_shear.toml", []),
-    ("trigon (recommended), to 2 mm", "direct_shear_trigon.toml",
+    ("trigon, Table 1, to 2 mm", "direct_shear_trigon.toml",
      ["test.max_shear_displacement=2e-3"]),
-    ("trigon (recommended), to its peak", "direct_shear_trigon.toml", []),
+    ("trigon, Table 1, to its peak", "direct_shear_trigon.toml", []),
+    ("recommended, to 2 mm", "direct_shear_recommended.toml",
+     ["test.max_shear_displacement=2e-3"]),
+    ("recommended, to its peak", "direct_shear_recommended.toml", []),
 ]
 
 
