@@ -121,14 +121,14 @@ def test_table1_specimen_overshoot_is_gone():
     assert r["peak"] >= 0.97
 
 
-def _recommended_k1(sn):
+def _recommended_k1(sn, *extra):
     """The recommended set-up (Trigon, Eq. 7 flaws, softening) with a persistent 30 degree
     joint on a 60 x 30 mm specimen, sheared past the broad phase's rebuild at half the
     skin (about 0.9 mm): the largest row past 0.1 mm over sigma_n tan 30."""
     scene = load_scene(ROOT / "examples" / "direct_shear_recommended.toml", [
         "joints.0.persistence=1.0", f"test.normal_stress={sn}", "output.vtu_every=0",
         "solver.threads=1", "test.max_shear_displacement=1.1e-3", "specimen.width=0.06",
-        "specimen.height=0.03", "joints.0.y=0.015", "output.history_every=50"])
+        "specimen.height=0.03", "joints.0.y=0.015", "output.history_every=50", *extra])
     lab = build_test(scene)
     run_test(lab, None, progress=False, pictures=False)
     f = sn * math.tan(math.radians(30.0))
@@ -150,3 +150,36 @@ def test_sides_of_a_lost_contact_stay_loaded(sn):
     1.0002 sigma_n tan 30 at 0.3 MPa, where the contact that kept its sides read 1.0505 at
     0.91 mm. 2 %: the k = 1 bound of the fidelity acceptance."""
     assert _recommended_k1(sn) <= 1.02
+
+
+@pytest.mark.parametrize("sn", [0.3e6, 1.5e6])
+def test_a_gained_side_takes_its_load_gradually(sn):
+    """``solver.contact_gain = "gradual"``: a touching contact handed sides at a rebuild
+    keeps its force, and the gained length takes up its load over about 2,000 steps, so
+    the joint carries no more than the box's load when about 20 junction nodes gain sides
+    at once (the strict xfail above at 1.5 MPa: 1.060). Measured: 1.0009 at 0.3 MPa,
+    1.0031 at 1.5 MPa. 2 %: the k = 1 bound of the fidelity acceptance."""
+    r = _recommended_k1(sn, 'solver.contact_gain="gradual"')
+    print(f"gradual gain, {sn / 1e6:g} MPa: {r:.4f}")
+    assert r <= 1.02
+
+
+def test_keep_force_keeps_a_touching_contacts_force():
+    """The offset that kernels.detection.keep_force gives a touching contact whose
+    tributary length grows keeps its normal force kn |un| Lw and its shear force tau Lw;
+    a contact that loses length, or an open one, is left alone."""
+    from dfem.mechanics.kernels import contact_layout as lay
+    from dfem.mechanics.kernels.detection import keep_force
+
+    cs = np.zeros((3, lay.CS_SIZE))
+    cs[:, lay.CS_TAU] = 2.0e5
+    g = -26e-6  # pressed 26 um into the face
+    keep_force(0, 0.4e-3, 1.0e-3, g, cs)  # gains 0.6 mm
+    un = g + cs[0, lay.CS_OFF]
+    # 1e-12 relative: the same force to rounding
+    assert un * 1.0e-3 == pytest.approx(g * 0.4e-3, rel=1e-12)
+    assert cs[0, lay.CS_TAU] * 1.0e-3 == pytest.approx(2.0e5 * 0.4e-3, rel=1e-12)
+    keep_force(1, 1.0e-3, 0.4e-3, g, cs)  # loses length: the force drops with it
+    keep_force(2, 0.4e-3, 1.0e-3, 5e-6, cs)  # open: nothing to keep
+    assert cs[1, lay.CS_OFF] == cs[2, lay.CS_OFF] == 0.0
+    assert cs[1, lay.CS_TAU] == cs[2, lay.CS_TAU] == 2.0e5

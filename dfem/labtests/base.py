@@ -266,6 +266,7 @@ def build_common(
         body_material=body_material(bodies) if body_material else None,
     )
     s = scene.solver
+    contacts.gradual_gain = s.contact_gain == "gradual"
     if s.contact_integration == "coarse":
         contacts.set_integration("consistent", COARSE_SEGMENT * scene.mesh.zone_size)
     else:

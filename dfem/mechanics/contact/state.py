@@ -175,6 +175,9 @@ class Contacts:
         #: (set_integration; 0 = on all of them)
         self.consistent_min_length = 0.0
         self._consistent = False
+        #: solver.contact_gain = "gradual": a touching contact that gains tributary length
+        #: at a rebuild keeps its force (kc.keep_force)
+        self.gradual_gain = False
         self._alloc(int(capacity))
         self.x_ref = np.array(model.node_x0, dtype=np.float64)
         self._cracks: list[tuple] = []
@@ -403,7 +406,7 @@ class Contacts:
                           et["edge_len0"], self.block_rigid, self.node_home, self.ci, self.cp,
                           self.cs, self.cm, self.cside, self.cfo, n, self.skin, self.pen_max,
                           self.mat_params, self.default_mat, et["edge_next"],
-                          et["edge_prev"], self.block_mat)
+                          et["edge_prev"], self.block_mat, self.gradual_gain)
             if m >= 0:
                 break
             self.ctr[kc.C_COUNT] = n

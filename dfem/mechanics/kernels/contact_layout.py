@@ -10,7 +10,10 @@ CP_SIZE = 10
 # cs columns
 CS_SN, CS_TAU, CS_XI, CS_US, CS_FTIME, CS_FX, CS_FY, CS_UN = 0, 1, 2, 3, 4, 5, 6, 7
 CS_D, CS_UPN, CS_DN = 8, 9, 10
-CS_SIZE = 11
+#: an unbonded contact's gap offset [m], added to its gap and relaxing to 0 (a tributary
+#: length gained at a rebuild, :func:`dfem.mechanics.kernels.detection.keep_force`)
+CS_OFF = 11
+CS_SIZE = 12
 # cm columns
 CM_BONDED, CM_MODE, CM_FAIL = 0, 1, 2
 # params (float64) entries

@@ -61,6 +61,7 @@ from dfem.mechanics.kernels.contact_layout import (  # noqa: F401 (kc.<name> for
     CS_FTIME,
     CS_FX,
     CS_FY,
+    CS_OFF,
     CS_SIZE,
     CS_SN,
     CS_TAU,
@@ -94,6 +95,7 @@ from dfem.mechanics.kernels.contact_track import (
 )
 from dfem.mechanics.kernels.coulomb import FAIL_NONE, coulomb_update
 from dfem.mechanics.kernels.detection import (  # noqa: F401 (kc.<name> for the Python side)
+    OFFSET_STEPS,
     compact,
     detect,
     node_stiffness_rows,
@@ -223,6 +225,11 @@ def contact_one_from(c, s0, tx0, ty0, ln0, gap0, dus0, pre, node_x, node_v, edge
         dus = _slip(node_v[i, 0], node_v[i, 1], node_v[p, 0], node_v[p, 1], node_v[q, 0],
                     node_v[q, 1], s, tx, ty, dt)
     un = gap + cp[c, CP_GAP0]
+    off = cs[c, CS_OFF]
+    if off != 0.0:  # a gained tributary length taking its load gradually (keep_force)
+        off *= 1.0 - 1.0 / OFFSET_STEPS
+        cs[c, CS_OFF] = off
+        un += off
     # a bonded contact of the linear softening law (G_I > 0); every other one (brittle, and
     # softening ones once failed) follows the Coulomb law with tension cutoff
     if bonded0 != 0 and cp[c, CP_GI] > 0.0:

@@ -28,6 +28,8 @@ from dfem.mechanics.kernels.contact_layout import (
     CP_TAN,
     CP_TANR,
     CS_FTIME,
+    CS_OFF,
+    CS_TAU,
     CS_UN,
     CS_XI,
 )
@@ -244,12 +246,36 @@ def _lost_sides(i, t0, t1, nidx, ci, cs, cm, cside, node_x, edge_nodes, edge_nex
     return freed, best, lost
 
 
+#: steps over which the load of a gained tributary length builds up (:func:`keep_force`):
+#: an e-fold every OFFSET_STEPS steps
+OFFSET_STEPS = 2000.0
+
+
+@njit(cache=True)
+def keep_force(c, lw0, lw1, g, cs):
+    """A touching unbonded contact ``c`` whose tributary length grows from ``lw0`` to
+    ``lw1`` at a rebuild keeps its force: its gap offset (``CS_OFF``) takes up the overlap
+    of the gained length, ``g`` its gap now, with the offset (< 0: touching), and its
+    shear traction scales by lw0 / lw1; the offset then relaxes to zero, an e-fold every
+    :data:`OFFSET_STEPS` steps, so that the load of the gained length builds up while the
+    rest of the model follows. The force is a traction times a tributary length: a side
+    handed to a contact already pressed 26 um into a joint face carried its share at once,
+    and 17 such sides at one rebuild put 8.5 % more than the box's normal load on a
+    persistent joint (3.7 % over its friction line at 0.9 MPa, benchmarks/k1_rebuilds.py).
+    UDEC's incremental contact forces keep the force across such a change the same way."""
+    if lw1 <= lw0 or g >= 0.0:
+        return
+    r = lw0 / lw1
+    cs[c, CS_OFF] += g * (r - 1.0)
+    cs[c, CS_TAU] *= r
+
+
 # over 80 lines on purpose: one pass whose locals numba keeps in registers; split into
 # calls it would pass a dozen arrays per item (tests/test_room_sizes.py, KERNELS)
 @njit(cache=True)
 def detect(node_x, bnodes, node_block, node_bwd, node_fwd, edge_nodes, edge_block, edge_len0,
            block_rigid, node_home, ci, cp, cs, cm, cside, cfo, n, skin, pen_max,
-           mat_params, default_mat, edge_next, edge_prev, block_mat):
+           mat_params, default_mat, edge_next, edge_prev, block_mat, gradual=False):
     """Broad + narrow phase: create contacts for boundary nodes near other blocks' edges.
 
     A cell grid (cell = the median edge length, at least the skin) holds every edge in all
@@ -264,6 +290,8 @@ def detect(node_x, bnodes, node_block, node_bwd, node_fwd, edge_nodes, edge_bloc
     that carries one side takes that side's where it lies on an interface), the material
     (``default_mat`` if < 0) and stiffness, and the residual friction
     ``mat_params[mat, 5]`` (``mat_params`` (nm, 6) = kn, ks, c, tan phi, T, tan phi_r).
+    With ``gradual`` a touching contact that gains tributary length keeps its force
+    (:func:`keep_force`; ``solver.contact_gain = "gradual"``).
     Returns the new count, or -1 if the capacity is too small (rows past ``n`` are scratch).
     """
     cap = ci.shape[0]
@@ -439,8 +467,12 @@ def detect(node_x, bnodes, node_block, node_bwd, node_fwd, edge_nodes, edge_bloc
                     others |= cside[nidx[t2]]
             sd &= ~others
             cside[c] = sd
-            cp[c, CP_LW] = _side_lw(i, sd, ec, node_block, edge_block, block_rigid, node_bwd,
-                                    node_fwd, edge_len0)
+            lw = _side_lw(i, sd, ec, node_block, edge_block, block_rigid, node_bwd, node_fwd,
+                          edge_len0)
+            if gradual:
+                g = _seg_dist(x, y, ec, edge_nodes, node_x)[1] + cp[c, CP_GAP0] + cs[c, CS_OFF]
+                keep_force(c, cp[c, CP_LW], lw, g, cs)
+            cp[c, CP_LW] = lw
         covered = 0
         for t in range(nptr[i], nptr[i + 1]):
             covered |= cside[nidx[t]]
