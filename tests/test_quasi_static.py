@@ -15,8 +15,9 @@ UCS by 0.17-0.50 % on Voronoi seeds 1 and 3-8 with the example's 2 mm zones (0.5
 1-4; halving the former 0.01 m/s changed it by up to 8.9 % (seed 2). With 10 mm blocks
 halving changed it by 4.5 % and with the 7 mm blocks in 4 mm zones by 15 %, where the two
 velocities broke the specimen along different paths (a brittle specimen's peak is
-path-dependent). The full-size pair, two runs side by side, is the suite's longest test
-(2-4 minutes).
+path-dependent). The full-size pair, two runs side by side, each stopped once a lasting
+10 % fall confirms its peak, is the suite's longest test (56 s on one otherwise idle
+worker).
 """
 
 from pathlib import Path
@@ -67,7 +68,12 @@ def test_ucs_at_full_size_halving_the_default_velocity_changes_the_ucs_by_under_
     platen velocity and at half of it, side by side on two processes."""
     from dfem.studies.sweep import run_tasks, task
 
-    scene = load_scene(EX / "ucs.toml", QUIET)
+    # stopped at a lasting 10 % fall, not the example's 70 %: its UCS is then known. On the
+    # example both runs' maximum stress up to that fall is their maximum down to 70 % (to
+    # the bit: 3.934 and 3.894 MPa, 1.03 % apart), reached at 0.88 and 0.68 of the cycles
+    # (373,300 of 425,500 and 488,800 of 716,600); a 5 % fall came after an early
+    # local peak of the fast run (3.922 MPa), which its stress then passed
+    scene = load_scene(EX / "ucs.toml", QUIET + ["test.stop_post_peak=0.9"])
     v = scene.test.platen_velocity
     pair = [task(scene, {}, None), task(scene, {"test.platen_velocity": v / 2}, None)]
     fast, slow = run_tasks(pair, workers=2, progress=False)
@@ -75,4 +81,6 @@ def test_ucs_at_full_size_halving_the_default_velocity_changes_the_ucs_by_under_
     # both runs must have passed their peak, or "UCS" is only the stress at the stop
     assert fast["peak_reached"] and slow["peak_reached"]
     # 2 %: the issue's definition of quasi-static loading
+    print(f"UCS {fast['ucs']:.6e} at v, {slow['ucs']:.6e} at v / 2, cycles {fast['cycles']}, "
+          f"{slow['cycles']}")
     assert fast["ucs"] == pytest.approx(slow["ucs"], rel=0.02)
