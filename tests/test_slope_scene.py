@@ -126,7 +126,14 @@ def test_example_runs_from_the_command_line(tmp_path):
     from dfem.cli import main
 
     out = tmp_path / "slope"
-    assert main(["run", str(EXAMPLE), "-o", str(out), "--quiet"]) == 0
+    # a 30 % bracket: trials at F = 1 (stable), 2, 1.5 and 1.25 (failed), 144,000 cycles;
+    # the example's 4 % takes seven trials, 320,500 cycles. This checks the command, the
+    # SRM's bookkeeping and the output files, which those four trials (a stable one, failed
+    # ones by displacement and by max_trial_steps, two bisection steps) exercise; the SRM
+    # against limit equilibrium is test_planar_sliding_through_the_slope_scene and
+    # tests/test_slope_limit_equilibrium.py
+    assert main(["run", str(EXAMPLE), "-o", str(out), "--quiet",
+                 "--set", "slope.srm_tolerance=0.3"]) == 0
     res = json.loads((out / "result.json").read_text())
     assert res["test"] == "slope" and res["procedure"] == "srm"
     assert res["elastic_settled"]
