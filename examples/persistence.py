@@ -44,7 +44,7 @@ def run() -> dict:
     return peaks
 
 
-# computed at import (the test suite reads ``peaks``), except in the worker processes of the
+# computed at import (a caller may read ``peaks``), except in the worker processes of the
 # sweep, which re-import this file as "__mp_main__"
 if __name__ != "__mp_main__":
     peaks = run()
