@@ -16,8 +16,8 @@ UCS by 0.17-0.50 % on Voronoi seeds 1 and 3-8 with the example's 2 mm zones (0.5
 halving changed it by 4.5 % and with the 7 mm blocks in 4 mm zones by 15 %, where the two
 velocities broke the specimen along different paths (a brittle specimen's peak is
 path-dependent). The full-size pair, two runs side by side, each stopped once a lasting
-10 % fall confirms its peak, is the suite's longest test (56 s on one otherwise idle
-worker).
+10 % fall confirms its peak, is the suite's longest test (56 s in
+`pytest tests/test_quasi_static.py`, against 77 s run on to the 70 % stop).
 """
 
 from pathlib import Path
