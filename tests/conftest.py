@@ -8,9 +8,9 @@ import pytest
 
 # Threads waiting at the end of a numba OpenMP region sleep instead of spinning. The suite
 # runs on two workers, and either may start a two-thread kernel (test_reliability_hard.py,
-# test_contact_kernels.py, ...): with libgomp's default spin-wait, a waiting thread burns
-# the core that the other worker or its own partner thread needs. Six files with two-thread
-# tests took 52-101 s on two workers with spinning, 12.8 s with passive waiting
+# test_contact_kernels.py, ...): with libgomp's default wait, which spins first, a waiting
+# thread burns the core that the other worker or its own partner thread needs. Six files
+# with two-thread tests took 52-101 s on two workers with the default, 12.8 s passive
 # (`pytest -n 2 tests/test_reliability_hard.py tests/test_contact_kernels.py
 # tests/test_sweep_threads.py tests/test_contact_interface.py tests/test_reliability_fuzz.py
 # tests/test_recommended_setup.py`). Set before numba loads its OpenMP layer; the xdist
