@@ -141,9 +141,13 @@ def test_paper_reads_back_and_only_reruns_one_study(tmp_path):
     from dfem.studies.paper import run_paper
 
     cache = RunCache(tmp_path / "cache")
-    first = run_paper(tmp_path / "a", quick=True, workers=2, progress=False, cache=cache)
+    # workers=1: the runs in this process (the same run_task and cache as in a process
+    # pool, without starting the pool's two processes three times: 15.6 CPU-s against
+    # 21.3); a pool's workers filing runs is
+    # test_second_sweep_reruns_nothing_and_a_changed_key_only_its_runs
+    first = run_paper(tmp_path / "a", quick=True, workers=1, progress=False, cache=cache)
     assert first["runs_cached"] == 0 and first["ucs_runs_cached"] == 0
-    again = run_paper(tmp_path / "b", quick=True, workers=2, progress=False, cache=cache)
+    again = run_paper(tmp_path / "b", quick=True, workers=1, progress=False, cache=cache)
     assert again["runs_cached"] == again["runs"] == first["runs"]
     assert again["ucs_runs_cached"] == again["ucs_runs"] == first["ucs_runs"]
     assert again["checks"] == first["checks"]  # read back: the same numbers
@@ -151,7 +155,7 @@ def test_paper_reads_back_and_only_reruns_one_study(tmp_path):
     assert (f"{first['runs']} of the {first['runs']} direct shear runs and"
             f" {first['ucs_runs']} of the {first['ucs_runs']} UCS runs of the calibration"
             " were read from the run cache") in text
-    one = run_paper(tmp_path / "c", quick=True, workers=2, progress=False, cache=cache,
+    one = run_paper(tmp_path / "c", quick=True, workers=1, progress=False, cache=cache,
                     only=["closed_joints"])
     assert set(one["studies"]) == set(first["studies"])  # the report is complete
     made = [r for s in one["studies"]["closed_joints"] for r in s["rows"]]
