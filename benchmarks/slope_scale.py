@@ -2,6 +2,7 @@
 
     .venv/bin/python benchmarks/slope_scale.py far_field   # example slope, both ways (SRM)
     .venv/bin/python benchmarks/slope_scale.py large       # >= 50,000 zones
+    .venv/bin/python benchmarks/slope_scale.py large --out out/slope_large  # + history.csv
 
 ``far_field``: examples/slope.toml as it is (Voronoi flaws within slope.detail_width = 3 m
 of the free surface, whole blocks zoned at mesh.outer_zone_size beyond) and with flaws and
@@ -25,8 +26,12 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 SCENE = ROOT / "examples" / "slope.toml"
 
+# mass scaling: the 0.07 m zones' nodes (and the stiff contacts') would set a step 4.5 x
+# below the median node's; scaled to the median (14 % mass added, gravity on the real
+# mass), the trials settle and fail in about as many fewer steps (docs/slopes.md)
 LARGE = ["mesh.zone_size=0.07", "mesh.outer_zone_size=0.2", "tessellation.edge_length=0.4",
-         "slope.max_elastic_steps=400000", "slope.check_every=1000"]
+         "slope.max_elastic_steps=400000", "slope.check_every=1000",
+         "solver.mass_scaling=true"]
 
 CASES = {
     "far_field": {
@@ -35,7 +40,8 @@ CASES = {
     },
     "large": {
         "large": LARGE + ["slope.procedure=tension_degradation",
-                          "slope.tension_factors=[1.0, 0.3]", "slope.max_trial_steps=60000"],
+                          "slope.tension_factors=[1.0, 0.3, 0.1]",
+                          "slope.max_trial_steps=150000"],
     },
     # the real strengths switched on once, the trial cap left at its default (4 x the
     # elastic stage's steps)
@@ -45,16 +51,17 @@ CASES = {
 KEYS = ("stable", "blocks", "zones", "nodes", "contacts", "cycles", "elastic_steps",
         "elastic_settled",
         "wall_time_s", "setup_time_s", "factor_of_safety", "factor_of_safety_tolerance",
-        "stop_reason", "tensile_strength_at_failure", "far_field_blocks", "cracks")
+        "stop_reason", "tensile_strength_at_failure", "far_field_blocks", "cracks",
+        "time_step", "mass_scaling")
 
 
-def run(sets: list[str]) -> dict:
+def run(sets: list[str], outdir: Path | None = None) -> dict:
     from dfem.labtests.run import run_scene
     from dfem.scene import load_scene
 
     s = load_scene(SCENE, ["solver.threads=1"] + sets)
     t0 = time.perf_counter()
-    res = run_scene(s, None, progress=False, pictures=False)
+    res = run_scene(s, outdir, progress=False, pictures=False)
     out = {k: res.get(k) for k in KEYS}
     out["total_s"] = time.perf_counter() - t0
     out["ns_per_zone_cycle"] = 1e9 * res["wall_time_s"] / (res["cycles"] * res["zones"])
@@ -63,13 +70,20 @@ def run(sets: list[str]) -> dict:
         out["trials"] = [{k: t[k] for k in ("factor", "stable", "reason", "steps")}
                          for t in res["trials"]]
     if "steps" in res:
-        out["steps"] = [{k: t[k] for k in ("tension_factor", "stable", "reason", "steps")}
+        out["steps"] = [{k: t[k] for k in ("tension_factor", "stable", "reason", "steps",
+                                           "displacement", "ratio", "cracks")}
                         for t in res["steps"]]
     return out
 
 
 def main(argv=None) -> int:
-    case = (argv or sys.argv[1:] or ["far_field"])[0]
+    args = list(argv or sys.argv[1:])
+    out_root = None
+    if "--out" in args:  # a run folder per run (history.csv, result.json) under this
+        i = args.index("--out")
+        out_root = Path(args[i + 1])
+        del args[i:i + 2]
+    case = (args or ["far_field"])[0]
     if case not in CASES:
         print(f"error: case must be one of {sorted(CASES)}", file=sys.stderr)
         return 2
@@ -77,7 +91,7 @@ def main(argv=None) -> int:
 
     results = {"case": case, "environment": environment(), "runs": {}}
     for name, sets in CASES[case].items():
-        r = run(sets)
+        r = run(sets, None if out_root is None else out_root / name)
         results["runs"][name] = r
         print(name, json.dumps({k: r[k] for k in KEYS + ("ns_per_zone_cycle",)}), flush=True)
     out = ROOT / "benchmarks" / "results" / f"slope_{case}.json"

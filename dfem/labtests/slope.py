@@ -292,6 +292,8 @@ class SlopeTest:
             "contacts": int(self.info.get("contacts_at_start", self.contacts.count)),
             "cycles": int(self.state.step),
             "time_step": float(self.solver.dt),
+            # step and mass ratios when solver.mass_scaling is on, else None (as every test)
+            "mass_scaling": self.solver.info.get("mass_scaling"),
             "setup_time_s": float(self.gm.setup_time_s),
             "wall_time_s": wall,
             "cracks": {k: int(v) for k, v in self.contacts.crack_counts().items()},
