@@ -10,9 +10,11 @@ fine zones everywhere (slope.detail_width and mesh.outer_zone_size unset): zones
 cycles, wall time, ns per zone-cycle and the factor of safety of each.
 ``large``: the same slope zoned at 0.07 m in the near-face zone (blocks of 0.4 m) and 0.2 m
 beyond: more than 50,000 zones; gravity equilibrium, then the tensile-strength
-degradation at 1.0 and 0.3 of the flaws' strength with a 60,000-step cap per step.
-``large_equilibrium``: the same, the real strengths switched on once, the cap at its
-default. Serial (solver.threads = 1).
+degradation at 1.0, 0.3 and 0.1 of the flaws' strength (until one fails) with a
+150,000-step cap per step, mass-scaled (solver.mass_scaling).
+``large_equilibrium``: the same not mass-scaled, the real strengths switched on once,
+the cap at its default. ``mass_scaling``: 0.12 m zones (20,604), the real strengths
+once, without and with solver.mass_scaling. Serial (solver.threads = 1).
 Writes benchmarks/results/slope_<case>.json.
 """
 
@@ -26,12 +28,14 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 SCENE = ROOT / "examples" / "slope.toml"
 
-# mass scaling: the 0.07 m zones' nodes (and the stiff contacts') would set a step 4.5 x
-# below the median node's; scaled to the median (14 % mass added, gravity on the real
-# mass), the trials settle and fail in about as many fewer steps (docs/slopes.md)
 LARGE = ["mesh.zone_size=0.07", "mesh.outer_zone_size=0.2", "tessellation.edge_length=0.4",
-         "slope.max_elastic_steps=400000", "slope.check_every=1000",
-         "solver.mass_scaling=true"]
+         "slope.max_elastic_steps=400000", "slope.check_every=1000"]
+# mass scaling: the 0.07 m zones' nodes (and the stiff contacts') would set a step 4.5 x
+# below the median node's; scaled to the median's (14 % mass added, gravity on the real
+# mass), a trial settles in fewer steps (docs/slopes.md)
+MASS_SCALED = ["solver.mass_scaling=true"]
+MEDIUM = ["mesh.zone_size=0.12", "mesh.outer_zone_size=0.3", "tessellation.edge_length=0.4",
+          "slope.max_elastic_steps=400000", "slope.check_every=1000"]
 
 CASES = {
     "far_field": {
@@ -39,13 +43,19 @@ CASES = {
         "detailed_everywhere": ["slope.detail_width=null", "mesh.outer_zone_size=null"],
     },
     "large": {
-        "large": LARGE + ["slope.procedure=tension_degradation",
-                          "slope.tension_factors=[1.0, 0.3, 0.1]",
-                          "slope.max_trial_steps=150000"],
+        "large": LARGE + MASS_SCALED + ["slope.procedure=tension_degradation",
+                                        "slope.tension_factors=[1.0, 0.3, 0.1]",
+                                        "slope.max_trial_steps=150000"],
     },
-    # the real strengths switched on once, the trial cap left at its default (4 x the
-    # elastic stage's steps)
+    # the real strengths switched on once, not mass-scaled, the trial cap left at its
+    # default (4 x the elastic stage's steps)
     "large_equilibrium": {"large_equilibrium": LARGE + ["slope.procedure=equilibrium"]},
+    # why a trial of a finely zoned slope takes so long: 0.12 m zones (20,604), the real
+    # strengths once, without and with mass scaling (the trial cap at its default)
+    "mass_scaling": {
+        "unscaled": MEDIUM + ["slope.procedure=equilibrium"],
+        "mass_scaled": MEDIUM + MASS_SCALED + ["slope.procedure=equilibrium"],
+    },
 }
 
 KEYS = ("stable", "blocks", "zones", "nodes", "contacts", "cycles", "elastic_steps",
