@@ -30,7 +30,7 @@ SCENE = ROOT / "examples" / "slope.toml"
 
 LARGE = ["mesh.zone_size=0.07", "mesh.outer_zone_size=0.2", "tessellation.edge_length=0.4",
          "slope.max_elastic_steps=400000", "slope.check_every=1000"]
-# mass scaling: the 0.07 m zones' nodes (and the stiff contacts') would set a step 4.5 x
+# mass scaling: the contacts' stiff nodes (and a sliver zone) would set a step 4.5 x
 # below the median node's; scaled to the median's (14 % mass added, gravity on the real
 # mass), a trial settles in fewer steps (docs/slopes.md)
 MASS_SCALED = ["solver.mass_scaling=true"]
