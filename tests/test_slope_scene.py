@@ -120,6 +120,31 @@ def test_planar_sliding_through_the_slope_scene(tmp_path):
           f"LE {le:.4f}, error {F / le - 1:+.2%}")
     assert res["srm_converged"] and res["stop_reason"] == "srm_converged"
     assert F == pytest.approx(le, rel=0.03)
+    assert res["mass_scaling"] is None  # off by default
+
+
+def test_mass_scaled_planar_sliding_keeps_limit_equilibrium(tmp_path):
+    """The same case mass-scaled (solver.mass_scaling, gravity on the real mass): the SRM
+    still within 3 % of Hoek & Bray (the acceptance), and the result names the step and
+    the mass ratios it ran with. With c = 0 F does not depend on the weight: this checks
+    the trials' verdicts under the heavier nodes (measured: -0.22 %, as unscaled, with
+    60 % mass added), not where gravity acts."""
+    from slope_fixtures import BETA, KEYS, PSI, YD, H, planar_slope
+
+    from dfem.labtests.run import run_scene
+
+    d = planar_slope(KEYS, 0.01)
+    d["solver"]["mass_scaling"] = True
+    res = run_scene(scene_from_dict(d), tmp_path, progress=False, pictures=False)
+    le = planar_factor_of_safety(height=H - YD, face_angle=BETA, dip=PSI, cohesion=0.0,
+                                 friction_angle=38.0, unit_weight=2500 * 9.81)["F"]
+    F = res["factor_of_safety"]
+    ms = res["mass_scaling"]
+    print(f"mass-scaled planar: F_SRM {F:.4f}, LE {le:.4f}, error {F / le - 1:+.2%}, "
+          f"{ms}")
+    assert res["srm_converged"]
+    assert F == pytest.approx(le, rel=0.03)
+    assert ms["dt"] == res["time_step"] and ms["mass_ratio_min"] >= 1.0
 
 
 def test_example_runs_from_the_command_line(tmp_path):
