@@ -4,6 +4,7 @@ degradation step.
 
     .venv/bin/python benchmarks/studies/slope_trial_motion.py large
     .venv/bin/python benchmarks/studies/slope_trial_motion.py medium --every 2
+    .venv/bin/python benchmarks/studies/slope_trial_motion.py large --cap 100000 --step-damping 0.3
 
 ``large`` / ``medium``: slope_scale.py's ``large`` degradation (mass-scaled) and its
 ``mass_scaling`` case's unscaled 0.12 m slope (the real strengths once). Each line: the
@@ -12,6 +13,8 @@ step, the unbalanced force ratio, the kinetic energy [J/m] and the share of it i
 faster than 10 % of it, the largest displacement of any node since the trial began
 (where), the crack counts. Ends with the box and mean displacement of the nodes that moved
 more than half the largest displacement (a block sliding out shows as a compact box).
+``--step-damping A``: the local damping coefficient from the second degradation step
+on (does the creeping wedge accelerate with less damping?); ``--cap N``: slope.max_trial_steps.
 Quoted in docs/slopes.md, "A slope of 51,847 zones".
 """
 
@@ -38,18 +41,27 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("case", choices=["large", "medium"])
     ap.add_argument("--every", type=int, default=5, help="checks between lines")
+    ap.add_argument("--step-damping", type=float, default=None)
+    ap.add_argument("--cap", type=int, default=None)
     a = ap.parse_args(argv)
     sets = CASES["large"]["large"] if a.case == "large" else CASES["mass_scaling"]["unscaled"]
+    if a.cap is not None:
+        sets = sets + [f"slope.max_trial_steps={a.cap}"]
     lab = sl.build(load_scene(SCENE, ["solver.threads=1"] + sets))
     gm = lab.gm
     n = gm.model.deformable_node_count
     run_trial = srm.run_trial
     last = {}
+    trials = [0]
 
     def watched(solver, state, contacts, monitors, criteria, **kw):
         cb = kw.pop("callback", None)
         x0 = np.array(state.node_x[:n])
         count = [0]
+        trials[0] += 1
+        if a.step_damping is not None and trials[0] >= 2:
+            solver.damping_coefficient = a.step_damping
+            print(f"step {trials[0]}: local damping {a.step_damping:g}", flush=True)
 
         def line(st):
             if cb is not None:
