@@ -138,10 +138,10 @@ def _recommended_k1(sn, *extra):
 @pytest.mark.parametrize("sn", [
     0.3e6,
     pytest.param(1.5e6, marks=pytest.mark.xfail(strict=True, reason=(
-        "measured 1.060 at 0.92 mm: at the rebuild the sides of about 20 junction nodes "
-        "pass from a barely touching contact on the next block's flank to the loaded joint "
-        "face beside it at once (docs/setups.md); a rule that gives them to the face "
-        "earlier moved the spike to 2.1-2.4 MPa"))),
+        "measured 1.060 at 0.92 mm with the default solver.contact_gain = 'immediate': at "
+        "the rebuild about 20 joint-face contacts already pressed into the face gain sides "
+        "that open contacts held, and carry their share at once (docs/setups.md); with "
+        "'gradual' it passes (test_a_gained_side_takes_its_load_gradually)"))),
 ])
 def test_sides_of_a_lost_contact_stay_loaded(sn):
     """When a node slides off the corner of the block it rested on, the sides its contact
