@@ -228,6 +228,8 @@ def contact_one_from(c, s0, tx0, ty0, ln0, gap0, dus0, pre, node_x, node_v, edge
     off = cs[c, CS_OFF]
     if off != 0.0:  # a gained tributary length taking its load gradually (keep_force)
         off *= 1.0 - 1.0 / OFFSET_STEPS
+        if off < 1e-12:  # a picometre: done (the decay would run on into denormals)
+            off = 0.0
         cs[c, CS_OFF] = off
         un += off
     # a bonded contact of the linear softening law (G_I > 0); every other one (brittle, and
