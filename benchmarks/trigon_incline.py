@@ -6,11 +6,16 @@ kinds and sizes, zone sizes and flaw stiffnesses; also the ratio of tangential t
 force on the body's base over the sliding phase (tan 30 = 0.5774 if every base contact
 slides at the Coulomb limit).
 
-    .venv/bin/python benchmarks/trigon_incline.py
+    .venv/bin/python benchmarks/trigon_incline.py [--case K] [--gradual]
+
+``--case K``: only the K-th row of :data:`CASES` (3 is the test's 10 mm Trigon body);
+``--gradual``: the contacts with ``solver.contact_gain = "gradual"`` (a touching contact
+that gains tributary length at a rebuild keeps its force).
 """
 
 from __future__ import annotations
 
+import argparse
 import math
 import sys
 from pathlib import Path
@@ -43,7 +48,7 @@ CASES = [
 ]
 
 
-def case(kind, L, zone, kf):
+def case(kind, L, zone, kf, gradual=False):
     body = np.array([[0.025, HB], [0.125, HB], [0.125, 2 * HB], [0.025, 2 * HB]])
     t = tessellate(body, L, seed=3, kind=kind, iterations=5)
     upper = mesh_tessellation(t, zone)
@@ -64,6 +69,7 @@ def case(kind, L, zone, kf):
 
     m0, ru = model(0.0)
     c = Contacts.build(m0, [(upper, ru.start)], laws, default_material="base")
+    c.gradual_gain = gradual
     st = m0.state()
     run(Solver(m0), st, c, 10000, chunk=5000)
     m1, _ = model(G * math.sin(tr))
@@ -89,12 +95,17 @@ def case(kind, L, zone, kf):
     return t.block_count, a / a_exp - 1.0, ratio
 
 
-def main() -> None:
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--case", type=int, help="only this row of CASES")
+    ap.add_argument("--gradual", action="store_true", help='solver.contact_gain = "gradual"')
+    a = ap.parse_args(argv)
+    cases = CASES if a.case is None else [CASES[a.case]]
     print("| blocks | edge [mm] | zones [mm] | flaw kn [Pa/m] | acceleration error | "
           "base Ft/Fn |")
     print("|---|---|---|---|---|---|")
-    for kind, L, zone, kf in CASES:
-        n, err, ratio = case(kind, L, zone, kf)
+    for kind, L, zone, kf in cases:
+        n, err, ratio = case(kind, L, zone, kf, a.gradual)
         print(f"| {kind} ({n}) | {L * 1e3:g} | {zone * 1e3:g} | {kf:.0e} | {err:+.2%} | "
               f"{ratio:.4f} |", flush=True)
 
