@@ -2,7 +2,8 @@
 contacts on inclined edges of the recommended set-up, k = 1.
 
 Run: ``.venv/bin/python benchmarks/k1_rebuilds.py --normal-stress 0.9e6 --window
-0.935e-3,0.945e-3`` (under a minute on one core; not part of ``make bench``). The
+0.935e-3,0.945e-3 [--set KEY=VALUE]`` (under a minute on one core; not part of ``make
+bench``; ``--set 'solver.contact_gain="immediate"'`` shows the gains loaded at once). The
 recommended scene (examples/direct_shear_recommended.toml) with ``joints.0.persistence=1``
 is sheared to the window's start, then 100 steps at a time through it. For each row it
 prints tau / (sigma_n tan 30) and the measured normal stress over the applied one; for each
@@ -69,10 +70,12 @@ def main(argv=None) -> None:
     ap.add_argument("--normal-stress", type=float, default=0.9e6)
     ap.add_argument("--window", default="0.935e-3,0.945e-3", help="shear displacements [m]")
     ap.add_argument("--inclined", action="store_true")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a scene override, as dfem run --set")
     a = ap.parse_args(argv)
     s = a.normal_stress
     sets = ["joints.0.persistence=1.0", f"test.normal_stress={s}", "solver.threads=1",
-            "output.vtu_every=0"]
+            "output.vtu_every=0", *a.set]
     scene = load_scene(SCENE, sets)
     lab = build_test(scene)
     lab.prepare(lab.state)

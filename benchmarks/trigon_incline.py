@@ -6,11 +6,14 @@ kinds and sizes, zone sizes and flaw stiffnesses; also the ratio of tangential t
 force on the body's base over the sliding phase (tan 30 = 0.5774 if every base contact
 slides at the Coulomb limit).
 
-    .venv/bin/python benchmarks/trigon_incline.py [--case K] [--gradual]
+    .venv/bin/python benchmarks/trigon_incline.py [--case K] [--gain G] [--settle N]
 
-``--case K``: only the K-th row of :data:`CASES` (3 is the test's 10 mm Trigon body);
-``--gradual``: the contacts with ``solver.contact_gain = "gradual"`` (a touching contact
-that gains tributary length at a rebuild keeps its force).
+``--case K``: only the K-th row of :data:`CASES` (1 and 6 are the test's Voronoi and
+Trigon bodies, 7 its strict xfail); ``--settle N``: N damped steps under the normal load
+before the slide (10,000, the test's): the bodies of one zone per block chatter on their
+base and their error moves with N;
+``--gain immediate``: the contacts with ``solver.contact_gain = "immediate"`` (the default
+``gradual``: a touching contact that gains an unloaded side at a rebuild keeps its force).
 """
 
 from __future__ import annotations
@@ -45,10 +48,11 @@ CASES = [
     ("trigon", 0.010, 0.025, 2e11),
     ("trigon", 0.010, 0.010, 2e10),
     ("trigon", 0.020, 0.025, 2e10),
+    ("trigon", 0.020, 0.020, 2e10),
 ]
 
 
-def case(kind, L, zone, kf, gradual=False):
+def case(kind, L, zone, kf, gradual=True, settle=10000):
     body = np.array([[0.025, HB], [0.125, HB], [0.125, 2 * HB], [0.025, 2 * HB]])
     t = tessellate(body, L, seed=3, kind=kind, iterations=5)
     upper = mesh_tessellation(t, zone)
@@ -71,7 +75,7 @@ def case(kind, L, zone, kf, gradual=False):
     c = Contacts.build(m0, [(upper, ru.start)], laws, default_material="base")
     c.gradual_gain = gradual
     st = m0.state()
-    run(Solver(m0), st, c, 10000, chunk=5000)
+    run(Solver(m0), st, c, settle, chunk=5000)
     m1, _ = model(G * math.sin(tr))
     s = Solver(m1, damping="none")
     up = np.arange(ru.start, ru.stop)
@@ -98,14 +102,16 @@ def case(kind, L, zone, kf, gradual=False):
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--case", type=int, help="only this row of CASES")
-    ap.add_argument("--gradual", action="store_true", help='solver.contact_gain = "gradual"')
+    ap.add_argument("--gain", choices=("gradual", "immediate"), default="gradual",
+                    help="solver.contact_gain")
+    ap.add_argument("--settle", type=int, default=10000, help="damped steps before the slide")
     a = ap.parse_args(argv)
     cases = CASES if a.case is None else [CASES[a.case]]
     print("| blocks | edge [mm] | zones [mm] | flaw kn [Pa/m] | acceleration error | "
           "base Ft/Fn |")
     print("|---|---|---|---|---|---|")
     for kind, L, zone, kf in cases:
-        n, err, ratio = case(kind, L, zone, kf, a.gradual)
+        n, err, ratio = case(kind, L, zone, kf, a.gain == "gradual", a.settle)
         print(f"| {kind} ({n}) | {L * 1e3:g} | {zone * 1e3:g} | {kf:.0e} | {err:+.2%} | "
               f"{ratio:.4f} |", flush=True)
 

@@ -135,33 +135,28 @@ def _recommended_k1(sn, *extra):
     return max(r["shear_stress"] for r in lab.rows if r["shear_displacement"] > 1e-4) / f
 
 
-@pytest.mark.parametrize("sn", [
-    0.3e6,
-    pytest.param(1.5e6, marks=pytest.mark.xfail(strict=True, reason=(
-        "measured 1.060 at 0.92 mm with the default solver.contact_gain = 'immediate': at "
-        "the rebuild about 20 joint-face contacts already pressed into the face gain sides "
-        "that open contacts held, and carry their share at once (docs/setups.md); with "
-        "'gradual' it passes (test_a_gained_side_takes_its_load_gradually)"))),
-])
+@pytest.mark.parametrize("sn", [0.3e6, 1.5e6])
 def test_sides_of_a_lost_contact_stay_loaded(sn):
     """When a node slides off the corner of the block it rested on, the sides its contact
     carried pass to its contact on the next block at once (the broad phase's hand-over),
     so no part of the joint stands unloaded until a later rebuild returns it: measured
     1.0002 sigma_n tan 30 at 0.3 MPa, where the contact that kept its sides read 1.0505 at
-    0.91 mm. 2 %: the k = 1 bound of the fidelity acceptance."""
-    assert _recommended_k1(sn) <= 1.02
-
-
-@pytest.mark.parametrize("sn", [0.3e6, 1.5e6])
-def test_a_gained_side_takes_its_load_gradually(sn):
-    """``solver.contact_gain = "gradual"``: a touching contact handed sides at a rebuild
-    keeps its force, and the gained length takes up its load over about 2,000 steps, so
-    the joint carries no more than the box's load when about 20 junction nodes gain sides
-    at once (the strict xfail above at 1.5 MPa: 1.060). Measured: 1.0009 at 0.3 MPa,
-    1.0031 at 1.5 MPa. 2 %: the k = 1 bound of the fidelity acceptance."""
-    r = _recommended_k1(sn, 'solver.contact_gain="gradual"')
+    0.91 mm. A touching contact that gains a side no touching contact carried keeps its
+    force (the default solver.contact_gain = "gradual"): about 20 junction nodes gain such
+    sides at once near 0.92 mm. 2 %: the k = 1 bound of the fidelity acceptance."""
+    r = _recommended_k1(sn)
     print(f"gradual gain, {sn / 1e6:g} MPa: {r:.4f}")
     assert r <= 1.02
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "measured 1.060 at 0.92 mm with solver.contact_gain = 'immediate': at the rebuild about "
+    "20 joint-face contacts already pressed into the face gain sides that open contacts "
+    "held, and carry their share at once (docs/setups.md)"))
+def test_an_immediate_gain_loads_the_joint_at_once():
+    """The case above at 1.5 MPa with the gained sides loaded at once: the gain mode is
+    what the default's k = 1 bound rests on."""
+    assert _recommended_k1(1.5e6, 'solver.contact_gain="immediate"') <= 1.02
 
 
 def test_keep_force_keeps_a_touching_contacts_force():

@@ -385,17 +385,17 @@ INCLINE_LAWS = {
 }
 
 
-def _incline(kind, edge=0.010):
-    """A 100 x 50 mm body cut into ``edge`` [m] blocks of ``kind`` (strong bonded flaws)
-    resting on a fixed 0.5 m block; the contacts between them come from detection, law
-    "base"."""
+def _incline(kind, edge=0.010, zone=0.025):
+    """A 100 x 50 mm body cut into ``edge`` [m] blocks of ``kind`` (strong bonded flaws),
+    meshed at ``zone`` [m], resting on a fixed 0.5 m block; the contacts between them come
+    from detection, law "base"."""
     from dfem.mechanics.builder import ModelBuilder
     from dfem.mechanics.contact import ContactLaw
     from dfem.meshing.zoning import mesh_tessellation
 
     body = np.array([[0.025, HB], [0.125, HB], [0.125, 2 * HB], [0.025, 2 * HB]])
     t = tessellate(body, edge, seed=3, kind=kind, iterations=5)
-    upper = mesh_tessellation(t, 0.025)
+    upper = mesh_tessellation(t, zone)
     lower = single(0.5, HB, 20, 2)
     laws = {k: ContactLaw(name=k, **v) for k, v in INCLINE_LAWS.items()}
 
@@ -411,16 +411,21 @@ def _incline(kind, edge=0.010):
     return t, upper, laws, model
 
 
-@pytest.mark.parametrize("kind,edge", [
-    ("voronoi", 0.010),
-    ("trigon", 0.010),
-    pytest.param("trigon", 0.020, marks=pytest.mark.xfail(strict=True, reason=(
-        "measured +4.0 % too fast on 20 mm triangles (35 blocks; +0.25 to +1.8 % for 10 mm "
-        "triangles, zones 10-25 mm, flaw kn 1e10-2e11: benchmarks/trigon_incline.py; the "
-        "Voronoi body +1.4 % with flaws half as stiff): the base slides at less than its "
+# the trigon body meshed with zones no larger than its blocks, as every lab scene meshes
+# them (2 mm zones on 7 mm blocks). With 25 mm zones each 10 mm triangle is one zone, the
+# undamped body chatters on its base (about 5 base contacts touch at a time) and a contact
+# loaded by an impact sticks until its shear spring catches up: +0.84 to +1.72 % over
+# settling runs of 10,000 to 40,000 steps (benchmarks/trigon_incline.py --case 3 --settle N),
+# so that case passed or failed 1 % by its settle length; 10 mm zones: +0.11 to +0.25 %
+@pytest.mark.parametrize("kind,edge,zone", [
+    ("voronoi", 0.010, 0.025),
+    ("trigon", 0.010, 0.010),
+    pytest.param("trigon", 0.020, 0.025, marks=pytest.mark.xfail(strict=True, reason=(
+        "measured +4.0 % too fast on 20 mm triangles of one zone each (35 blocks; "
+        "benchmarks/trigon_incline.py): the chattering base slides at less than its "
         "friction, Ft/Fn 0.564 against tan 30 = 0.577 (docs/verification.md)"))),
 ], ids=["voronoi", "trigon", "trigon_20mm"])
-def test_bonded_body_slides_down_an_incline(kind, edge):
+def test_bonded_body_slides_down_an_incline(kind, edge, zone):
     """40 deg, friction 30 deg on the base, undamped after settling the normal load: the
     centre of mass accelerates at g (sin 40 - cos 40 tan 30) whatever the body's inner
     blocks do, as long as it holds together and every base contact slides (the closed form
@@ -429,7 +434,7 @@ def test_bonded_body_slides_down_an_incline(kind, edge):
     from dfem.mechanics.solver import Solver
 
     theta = 40.0
-    t, upper, laws, model = _incline(kind, edge)
+    t, upper, laws, model = _incline(kind, edge, zone)
     m0, ru = model(theta, normal_only=True)
     c = Contacts.build(m0, [(upper, ru.start)], laws, default_material="base")
     st = m0.state()

@@ -256,11 +256,12 @@ class SolverSpec(_Strict):
     #: lumped elsewhere, so a uniform mesh, whose segments gmsh keeps at about zone_size
     #: at most, runs exactly as "lumped"; the band model needs it, docs/performance.md)
     contact_integration: Literal["lumped", "consistent", "coarse"] = "coarse"
-    #: when a touching contact gains tributary length at a contact rebuild: "immediate"
-    #: (the gained length carries its share of the overlap at once) or "gradual" (the
-    #: contact keeps its force and the gained length takes up its load over about 2,000
-    #: steps, as UDEC's incremental contact forces keep theirs; docs/setups.md)
-    contact_gain: Literal["immediate", "gradual"] = "immediate"
+    #: when a touching contact gains, at a contact rebuild, a side no touching contact
+    #: carried: "gradual" (the default: the contact keeps its force and the gained length
+    #: takes up its load over about 2,000 steps, as UDEC's incremental contact forces keep
+    #: theirs) or "immediate" (the gained length carries its share of the overlap at once:
+    #: a persistent joint then reads up to 4 % over its friction line; docs/setups.md)
+    contact_gain: Literal["immediate", "gradual"] = "gradual"
     threads: Annotated[int, Field(ge=0, le=256)] = 0
 
 

@@ -175,9 +175,9 @@ class Contacts:
         #: (set_integration; 0 = on all of them)
         self.consistent_min_length = 0.0
         self._consistent = False
-        #: solver.contact_gain = "gradual": a touching contact that gains tributary length
-        #: at a rebuild keeps its force (kc.keep_force)
-        self.gradual_gain = False
+        #: solver.contact_gain = "gradual" (the default): a touching contact that gains a
+        #: side no touching contact carried keeps its force at a rebuild (kc.keep_force)
+        self.gradual_gain = True
         self._alloc(int(capacity))
         self.x_ref = np.array(model.node_x0, dtype=np.float64)
         self._cracks: list[tuple] = []

@@ -440,6 +440,15 @@ def detect(node_x, bnodes, node_block, node_bwd, node_fwd, edge_nodes, edge_bloc
         # unbonded contacts: re-derive the sides they carry from the current geometry; a
         # lost contact's sides pass to the node's touching contact (_lost_sides)
         freed, recv, lost = 0, -1, 0
+        # the sides held before this rebuild by a touching contact of this node: a side
+        # that passes from one touching contact to another takes its load with it, so the
+        # gaining contact takes it at once (keep_force only for sides that were unloaded)
+        held = 0
+        if gradual:
+            for t in range(nptr[i], nptr[i + 1]):
+                c = nidx[t]
+                if cm[c, CM_BONDED] != 0 or cs[c, CS_UN] < 0.0:
+                    held |= cside[c]
         if block_rigid[bi] == 0:
             freed, recv, lost = _lost_sides(i, nptr[i], nptr[i + 1], nidx, ci, cs, cm, cside,
                                             node_x, edge_nodes, edge_next, edge_prev,
@@ -466,12 +475,15 @@ def detect(node_x, bnodes, node_block, node_bwd, node_fwd, edge_nodes, edge_bloc
                 if nidx[t2] != c:
                     others |= cside[nidx[t2]]
             sd &= ~others
+            unloaded = sd & ~cside[c] & ~held  # gained sides no touching contact carried
             cside[c] = sd
             lw = _side_lw(i, sd, ec, node_block, edge_block, block_rigid, node_bwd, node_fwd,
                           edge_len0)
-            if gradual:
+            if gradual and unloaded != 0:
                 g = _seg_dist(x, y, ec, edge_nodes, node_x)[1] + cp[c, CP_GAP0] + cs[c, CS_OFF]
-                keep_force(c, cp[c, CP_LW], lw, g, cs)
+                lg = _side_lw(i, unloaded, ec, node_block, edge_block, block_rigid, node_bwd,
+                              node_fwd, edge_len0)
+                keep_force(c, lw - lg, lw, g, cs)
             cp[c, CP_LW] = lw
         covered = 0
         for t in range(nptr[i], nptr[i + 1]):
