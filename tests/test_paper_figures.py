@@ -62,3 +62,25 @@ def test_against_and_names_errors(tmp_path):
         run_paper(tmp_path / "p", quick=True, names=("only one",))
     assert "--names" in str(e.value)
     assert not (tmp_path / "p").exists()  # nothing written before the input is checked
+
+
+def test_the_report_reads_each_check_against_its_bound():
+    """dfem's checks in report.md: each with its bound and a verdict that can be either,
+    the ``--against`` run's beside (a check it did not run reads "not run")."""
+    from dfem.studies.paper_report import _checks_table
+
+    sn = [0.3e6, 1.5e6]
+    t30 = math.tan(math.radians(30.0))
+    mine = {"persistence": {"k1_peak_over_normal": [1.015 * t30, 0.99 * t30],
+                            "strength_falls_with_k_per_stress": [True, False]},
+            "block_size": {"relative_spread": [0.04, 0.03]}}
+    theirs = {"persistence": {"k1_peak_over_normal": [1.03 * t30, 1.0 * t30]}}
+    against = {"names": ["paper set-up", "recommended"], "checks": theirs}
+    rows = _checks_table("persistence", sn, mine, against)
+    k1 = next(r for r in rows if r.startswith("| k = 1"))
+    assert "| +1.5 % / -1.0 %: holds | +3.0 % / +0.0 %: fails |" in k1
+    order = next(r for r in rows if r.startswith("| strength falls"))
+    assert "at 1 of 2 stresses (not at 1.50 MPa): fails | not run |" in order
+    assert "recommended |" in rows[1]
+    spread = _checks_table("block_size", sn, mine, None)
+    assert spread[-1].endswith("| within 5 % | 4 % / 3 %: holds |")

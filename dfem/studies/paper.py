@@ -265,7 +265,8 @@ def _finish(results: dict, out: Path, t_all: float, other: dict | None = None,
     results["checks"] = checks(results)
     if other is not None:
         results["against"] = {"folder": str(against), "names": list(names),
-                              "sets": other.get("settings", {}).get("sets", [])}
+                              "sets": other.get("settings", {}).get("sets", []),
+                              "checks": other.get("checks", {})}
     figures(results, out, other, names)
     return write_outputs(results, out)
 
@@ -401,6 +402,8 @@ def checks(results: dict) -> dict:
             ratio = np.array(k1[0]["table"]["peak_mean"]) / sn
             out["k1_peak_over_normal"] = ratio.tolist()
             out["k1_error_vs_tan30"] = (np.abs(ratio / math.tan(math.radians(30)) - 1)).tolist()
+            # signed: above (> 0) or below the friction line
+            out["k1_signed_error_vs_tan30"] = (ratio / math.tan(math.radians(30)) - 1).tolist()
         order = np.argsort(ks)
         mat = np.array([peaks[p[i]["label"]] for i in order])
         out["strength_falls_with_k"] = bool(np.all(np.diff(mat, axis=0) <= 0))

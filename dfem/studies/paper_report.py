@@ -4,6 +4,7 @@ calibration, and one table per direct shear study beside the paper's statement."
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 from dfem.studies.paper_scenes import DS_STUDIES, PAPER, settings
@@ -63,7 +64,7 @@ def report(results: dict) -> str:
     for name in DS_STUDIES:
         if name not in st:
             continue
-        lines += _study_section(name, st[name], ck, n_seeds)
+        lines += _study_section(name, st[name], ck, n_seeds, results.get("against"))
     return "\n".join(lines) + "\n"
 
 
@@ -180,9 +181,10 @@ def _peaks_text(pc: dict) -> list[str]:
     return lines
 
 
-def _study_section(name: str, study: list[dict], ck: dict, n_seeds: int) -> list[str]:
-    """One direct shear study: the paper's statement, the figure, the peak table and the
-    caveats of its runs."""
+def _study_section(name: str, study: list[dict], ck: dict, n_seeds: int,
+                   against: dict | None = None) -> list[str]:
+    """One direct shear study: the paper's statement, the figure, the peak table, the
+    caveats of its runs and dfem's checks (beside the ``--against`` run's)."""
     lines = []
     lines += [
         "",
@@ -236,7 +238,7 @@ def _study_section(name: str, study: list[dict], ck: dict, n_seeds: int) -> list
                     + " MPa."
                 )
     if name in ck:
-        lines += ["", "dfem's checks: `" + json.dumps(ck[name], default=float) + "`"]
+        lines += _checks_table(name, sn, ck, against)
     if name == "persistence":
         lines += _k_order_text(study, n_seeds, ck.get(name, {}))
     return lines
@@ -273,3 +275,59 @@ def _k_order_text(study: list[dict], n_seeds: int, check: dict) -> list[str]:
                     " them: `dfem paper --seeds N --only persistence` gives the mean over N"
                     " (docs/labtests.md, \"The persistence order over tessellations\").")
     return out
+
+
+#: the bounds the checks are read against (the fidelity acceptance of docs/setups.md)
+K1_BOUND = 0.02  # k = 1: peak within 2 % of sigma_n tan 30
+SPREAD_BOUND = 0.05  # block sizes 5-11 mm: within 5 % of each other
+
+
+def _check_rows(name: str, sn: list, c: dict) -> list[tuple[str, str, str]]:
+    """(check, bound, measured with its verdict) for one run's checks of study ``name``."""
+    mpa = " / ".join(f"{x * 1e-6:.2f}" for x in sn)
+
+    def falls(flags):
+        bad = [f"{x * 1e-6:.2f}" for x, ok in zip(sn, flags, strict=True) if not ok]
+        return (f"at {len(sn) - len(bad)} of {len(sn)} stresses"
+                + (f" (not at {', '.join(bad)} MPa): fails" if bad else ": holds"))
+
+    rows = []
+    if name == "persistence":
+        if "k1_peak_over_normal" in c:
+            err = [r / math.tan(math.radians(30.0)) - 1.0 for r in c["k1_peak_over_normal"]]
+            ok = all(abs(e) <= K1_BOUND for e in err)
+            rows.append((f"k = 1: peak / (sigma_n tan 30) - 1 at {mpa} MPa",
+                         f"within {K1_BOUND * 100:g} %",
+                         " / ".join(f"{e * 100:+.1f} %" for e in err)
+                         + (": holds" if ok else ": fails")))
+        if "strength_falls_with_k_per_stress" in c:
+            rows.append(("strength falls as k rises", "at every stress",
+                         falls(c["strength_falls_with_k_per_stress"])))
+    elif name == "tensile_strength":
+        g = c["gap_MPa"][0]
+        rows.append((f"T = 1.0 above T = 0.5 MPa at {sn[0] * 1e-6:.2f} MPa", "> 0",
+                     f"{g:+.3f} MPa" + (": holds" if g > 0 else ": fails")))
+    elif name == "block_size":
+        sp = c["relative_spread"]
+        rows.append((f"spread of the block sizes, (max - min) / mean, at {mpa} MPa",
+                     f"within {SPREAD_BOUND * 100:g} %",
+                     " / ".join(f"{v * 100:.0f} %" for v in sp)
+                     + (": holds" if max(sp) <= SPREAD_BOUND else ": fails")))
+    return rows
+
+
+def _checks_table(name: str, sn: list, ck: dict, against: dict | None) -> list[str]:
+    """dfem's checks of one study as a table, beside the ``--against`` run's when its
+    results carry them."""
+    mine = _check_rows(name, sn, ck[name])
+    other = (against or {}).get("checks", {}).get(name)
+    if not mine:
+        return []
+    if other is None:
+        head = ["| dfem's check | bound | measured |", "|---|---|---|"]
+        return ["", *head, *(f"| {a} | {b} | {m} |" for a, b, m in mine)]
+    theirs = {a: m for a, _b, m in _check_rows(name, sn, other)}
+    n0, n1 = against["names"]
+    head = [f"| dfem's check | bound | {n0} | {n1} |", "|---|---|---|---|"]
+    return ["", *head, *(f"| {a} | {b} | {m} | {theirs.get(a, 'not run')} |"
+                         for a, b, m in mine)]
