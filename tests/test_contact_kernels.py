@@ -148,3 +148,30 @@ def test_parallel_blocked_step_with_contacts_equals_serial(monkeypatch):
     # normal: its error is at most twice theirs, so sn may differ by 2 kn x the position
     # tolerance (measured: equal to the bit)
     assert np.abs(sn1 - sn2).max() <= 2 * LAW.normal_stiffness * 1e-9 * scale
+
+
+def test_a_point_past_a_sharp_tip_is_outside_the_block():
+    """corner_gap: a triangle (counter-clockwise) whose 51 degree tip rests on a joint; a
+    node that the tip has passed, 89 um behind it and 41 um above it, is behind the line of
+    the flank it is clamped to (-96 um, the snag that held a persistent joint 2.4 % over its
+    friction line) but outside the other flank, so it is outside the triangle; at a reflex
+    vertex, or for a point inside both lines, the clamped edge's gap stands."""
+    from dfem.mechanics.kernels.contact_track import _gap, corner_gap
+
+    # the tip (0, 0), the right flank up to (0.92, 1.29) mm, the left flank from (-0.49, 1.71)
+    node_x = np.array([[0.0, 0.0], [0.92e-3, 1.29e-3], [-0.49e-3, 1.71e-3]])
+    edge_nodes = np.array([[0, 1], [1, 2], [2, 0]])  # right flank, top, left flank
+    edge_next = np.array([1, 2, 0])
+    edge_prev = np.array([2, 0, 1])
+    x, y = -89e-6, 41e-6
+    t = node_x[1] / np.hypot(*node_x[1])
+    flank = _gap(x, y, 0.0, 0.0, t[0], t[1])
+    assert flank == pytest.approx(-96e-6, abs=2e-6)  # behind the clamped flank's line
+    g = corner_gap(x, y, 0, 0.0, edge_nodes, edge_next, edge_prev, node_x)
+    assert g > 50e-6  # outside the left flank: the point is out of the block
+    # a point inside the tip (above it, between the flanks): both lines say inside
+    assert corner_gap(0.0, 0.3e-3, 0, 0.0, edge_nodes, edge_next, edge_prev, node_x) < 0.0
+    # a clockwise outline: its vertices turn right, not convex corners: no correction
+    rev = node_x[::-1].copy()
+    assert corner_gap(x, y, 0, 1.0, np.array([[0, 1], [1, 2], [2, 0]]), edge_next,
+                      edge_prev, rev) == -np.inf

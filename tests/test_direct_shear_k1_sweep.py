@@ -149,14 +149,26 @@ def test_sides_of_a_lost_contact_stay_loaded(sn):
     assert r <= 1.02
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "measured 1.060 at 0.92 mm with solver.contact_gain = 'immediate': at the rebuild about "
-    "20 joint-face contacts already pressed into the face gain sides that open contacts "
-    "held, and carry their share at once (docs/setups.md)"))
-def test_an_immediate_gain_loads_the_joint_at_once():
-    """The case above at 1.5 MPa with the gained sides loaded at once: the gain mode is
-    what the default's k = 1 bound rests on."""
-    assert _recommended_k1(1.5e6, 'solver.contact_gain="immediate"') <= 1.02
+def test_a_node_past_a_sharp_tip_does_not_hold_the_joint():
+    """The paper's 100 x 50 mm specimen with the recommended set-up and the sections 6-8
+    flaws, k = 1 at 1.5 MPa: near 1.6 mm a triangle whose 51 degree tip rests on the joint
+    passes a lower node, which stayed clamped on the tip's flank, 57 um behind its line and
+    116 um at 1.67 mm, and pushed the upper half back: 1.0239 sigma_n tan 30 there
+    (benchmarks/k1_rebuilds.py --normal-stress 1.5e6 --window 1.59e-3,1.70e-3). Past a
+    convex corner the point is outside the block once it is outside the other flank's line
+    by more than the corner's rounding (kernels.contact_track.corner_gap). Measured
+    1.0011. 2 %: the k = 1 bound of the fidelity acceptance."""
+    scene = load_scene(ROOT / "examples" / "direct_shear_recommended.toml", [
+        "joints.0.persistence=1.0", "test.normal_stress=1.5e6", "output.vtu_every=0",
+        "solver.threads=1", "test.max_shear_displacement=1.75e-3",
+        "materials.flaw.friction_angle=30.0", "materials.flaw.tensile_strength=1.0e6",
+        "output.history_every=50"])
+    lab = build_test(scene)
+    run_test(lab, None, progress=False, pictures=False)
+    f = 1.5e6 * math.tan(math.radians(30.0))
+    r = max(r["shear_stress"] for r in lab.rows if r["shear_displacement"] > 1e-4) / f
+    print(f"past the tip, 1.5 MPa: {r:.4f}")
+    assert r <= 1.02
 
 
 def test_keep_force_keeps_a_touching_contacts_force():

@@ -125,6 +125,42 @@ def track_edge_from(x, y, e, s, tx, ty, ln, edge_nodes, edge_next, edge_prev, no
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def corner_gap(x, y, e, s, edge_nodes, edge_next, edge_prev, node_x):
+    """Signed distance [m] of (x, y) from the line of the edge that meets ``e`` at the
+    vertex where the point is clamped (``s`` 0: its start, 1: its end), if that vertex is a
+    convex corner of the (counter-clockwise) block; -inf otherwise. Past a convex corner
+    the block is the intersection of the two edges' half-planes, so a point behind the
+    clamped edge's line but outside the other's is outside the block: clamped at the tip
+    of a triangle whose tip rests on a joint, a node that the tip had passed read the
+    flank's line gap, 96 um and growing, and pushed the sliding half back (a persistent
+    joint 2.4 % over its friction line at 1.5 MPa, benchmarks/k1_rebuilds.py)."""
+    if s <= 0.0:
+        v = edge_nodes[e, 0]
+        o = edge_prev[e]
+        if o < 0:
+            return -np.inf
+        a = edge_nodes[o, 0]
+        ux, uy = node_x[v, 0] - node_x[a, 0], node_x[v, 1] - node_x[a, 1]  # the other
+        wx = node_x[edge_nodes[e, 1], 0] - node_x[v, 0]  # this edge
+        wy = node_x[edge_nodes[e, 1], 1] - node_x[v, 1]
+        turn = ux * wy - uy * wx  # > 0: a left turn at v, a convex corner
+    else:
+        v = edge_nodes[e, 1]
+        o = edge_next[e]
+        if o < 0:
+            return -np.inf
+        b = edge_nodes[o, 1]
+        ux, uy = node_x[b, 0] - node_x[v, 0], node_x[b, 1] - node_x[v, 1]  # the other
+        wx = node_x[v, 0] - node_x[edge_nodes[e, 0], 0]  # this edge
+        wy = node_x[v, 1] - node_x[edge_nodes[e, 0], 1]
+        turn = wx * uy - wy * ux
+    lu = np.sqrt(ux * ux + uy * uy)
+    if turn <= 0.0 or lu == 0.0:
+        return -np.inf
+    return _gap(x, y, node_x[v, 0], node_x[v, 1], ux / lu, uy / lu)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def _side_direction(i, sides, node_x, edge_nodes, node_bwd, node_fwd):
     """(dx, dy, ok): the unit mean tangent of node ``i``'s own boundary sides that its
     contact carries (``sides`` bits; 0: both), ok False when they cancel. An edge of another

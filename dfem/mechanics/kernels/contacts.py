@@ -88,6 +88,7 @@ from dfem.mechanics.kernels.contact_track import (
     _proj,
     _proj_pts,
     _slip,
+    corner_gap,
     exit_switch,
     track_edge,
     track_edge_from,
@@ -210,6 +211,16 @@ def contact_one_from(c, s0, tx0, ty0, ln0, gap0, dus0, pre, node_x, node_v, edge
     ci[c, CI_EDGE] = e
     q = edge_nodes[e, 1]
     lost = 0
+    # clamped on a convex corner, rounded by ROUND_FRAC: outside the block when also
+    # farther than that outside the other edge's line (corner_gap), as past a sharp tip;
+    # a touching point that leaves so asks for a rebuild, as one that runs off the corner
+    # does below
+    if bonded0 == 0 and beyond > 0.0:
+        g2 = corner_gap(x, y, e, s, edge_nodes, edge_next, edge_prev, node_x)
+        if g2 > ROUND_FRAC * ln and g2 > gap:
+            gap = g2
+            if gap + cp[c, CP_GAP0] > 0.0 and cs[c, CS_UN] <= 0.0:
+                lost = 1
     # past a corner and off every edge: open. Not a bonded point: its elastic shear
     # displacement (tau / ks, up to c / ks = 60 um on Table 1's flaws, twice that with
     # doubled strengths) carries a node at a flaw's end past the vertex it is glued to;
