@@ -88,12 +88,14 @@ def _run(width, height, block, phi, sn, zone, dmax, kn, ks, extra=()):
 @pytest.mark.parametrize("case", CASES, ids=[c[0] for c in CASES])
 def test_persistent_joint_slides_at_its_friction_without_overshoot(case):
     """Measured (fixed kernel): peak 0.9937-1.0027 sigma_n tan(phi), plateau
-    0.9929-0.9996, overshoot at most 1.0036. Before the corner exit kept to the face it
+    0.9929-0.9996, overshoot at most 1.0035. Before the corner exit kept to the face it
     slides on and joint half-edges kept the joint's material (docs/theory.md 10.4, "Snags
     at a persistent joint's ends"), four of the six failed: peaks 1.031, 1.031, 1.111
     and 1.033 (the first, second, fourth and sixth case)."""
-    _, *args = case
+    name, *args = case
     r = _run(*args, extra=STIFF_HALVES)
+    print(f"{name}: peak {r['peak']:.4f}, plateau {r['plateau']:.4f}, "
+          f"overshoot {r['overshoot']:.4f}")
     assert r["cracks"] == 0  # the joint alone: the halves stay intact
     # 2 %: the tolerance asked of a persistent frictional joint; the fixed kernel is within
     # 0.7 % on all six, the old one 3.1-11 % above on four
@@ -112,6 +114,8 @@ def test_table1_specimen_overshoot_is_gone():
     half-edges at flaw junctions lifted the plateau). Measured now: peak 0.979, plateau
     0.978, overshoot 1.001."""
     r = _run(0.08, 0.04, 5e-3, 25.0, 1.9e6, 2e-3, 1e-3, 50e9, 25e9)
+    print(f"Table 1 specimen: peak {r['peak']:.4f}, plateau {r['plateau']:.4f}, "
+          f"overshoot {r['overshoot']:.4f}")
     # 2 %: as above; the old kernel gave 1.036 here, and 1.026 peak over plateau
     assert r["overshoot"] <= 1.02
     assert r["peak"] <= 1.02
