@@ -134,26 +134,21 @@ def corner_gap(x, y, e, s, edge_nodes, edge_next, edge_prev, node_x):
     of a triangle whose tip rests on a joint, a node that the tip had passed read the
     flank's line gap, 96 um and growing, and pushed the sliding half back (a persistent
     joint 2.4 % over its friction line at 1.5 MPa, benchmarks/k1_rebuilds.py)."""
+    # the corner's incoming and outgoing edges (counter-clockwise), one of them e
     if s <= 0.0:
-        v = edge_nodes[e, 0]
-        o = edge_prev[e]
-        if o < 0:
-            return -np.inf
-        a = edge_nodes[o, 0]
-        ux, uy = node_x[v, 0] - node_x[a, 0], node_x[v, 1] - node_x[a, 1]  # the other
-        wx = node_x[edge_nodes[e, 1], 0] - node_x[v, 0]  # this edge
-        wy = node_x[edge_nodes[e, 1], 1] - node_x[v, 1]
-        turn = ux * wy - uy * wx  # > 0: a left turn at v, a convex corner
+        v, o = edge_nodes[e, 0], edge_prev[e]
+        ein, eout = o, e
     else:
-        v = edge_nodes[e, 1]
-        o = edge_next[e]
-        if o < 0:
-            return -np.inf
-        b = edge_nodes[o, 1]
-        ux, uy = node_x[b, 0] - node_x[v, 0], node_x[b, 1] - node_x[v, 1]  # the other
-        wx = node_x[v, 0] - node_x[edge_nodes[e, 0], 0]  # this edge
-        wy = node_x[v, 1] - node_x[edge_nodes[e, 0], 1]
-        turn = wx * uy - wy * ux
+        v, o = edge_nodes[e, 1], edge_next[e]
+        ein, eout = e, o
+    if o < 0:
+        return -np.inf
+    ix = node_x[v, 0] - node_x[edge_nodes[ein, 0], 0]
+    iy = node_x[v, 1] - node_x[edge_nodes[ein, 0], 1]
+    ox = node_x[edge_nodes[eout, 1], 0] - node_x[v, 0]
+    oy = node_x[edge_nodes[eout, 1], 1] - node_x[v, 1]
+    turn = ix * oy - iy * ox  # > 0: a left turn at v, a convex corner
+    ux, uy = (ix, iy) if o == ein else (ox, oy)  # the other edge's direction
     lu = np.sqrt(ux * ux + uy * uy)
     if turn <= 0.0 or lu == 0.0:
         return -np.inf
