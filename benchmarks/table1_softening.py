@@ -74,6 +74,13 @@ SETUPS = {
 }
 
 
+#: the biaxial runs' strain cap per set-up (test.max_axial_strain; default 0.10): a
+#: confined specimen of unbreakable triangles hardens after its first peak; at Eq. 7's
+#: stiffness every peak of the rock lies below 0.8 % axial strain (sigma_3 = 2 MPa: 10.2
+#: MPa at 0.74 %), so 2 % ends the 2 MPa run after its fall instead of at 10 %
+ROCK_STRAIN_CAP = {"recommended": 0.02}
+
+
 def _sets(d: dict) -> list[str]:
     return [f"{k}={v!r}" if isinstance(v, str) else f"{k}={v}"
             for k, v in d.items()]
@@ -87,7 +94,10 @@ def measure(name: str, workers: int, tmp: Path, cache) -> dict:
                     tmp / f"{name}_cal", workers=workers, progress=False, cache=cache)
     t1 = time.perf_counter()
     keys = {**keys, "materials.flaw.cohesion": cal["value"], **SECTIONS_6_8}
-    rock = biaxial_envelope(load_scene(ROOT / "examples" / "biaxial.toml", _sets(keys)),
+    cap = ({"test.max_axial_strain": ROCK_STRAIN_CAP[name]} if name in ROCK_STRAIN_CAP
+           else {})
+    rock = biaxial_envelope(load_scene(ROOT / "examples" / "biaxial.toml",
+                                       _sets({**keys, **cap})),
                             CONFINING, tmp / f"{name}_rock", workers=workers,
                             progress=False, cache=cache)
     t2 = time.perf_counter()

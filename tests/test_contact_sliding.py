@@ -282,3 +282,41 @@ def test_sliding_passes_from_one_block_onto_the_next():
     assert c.crack_counts() == {"tension": 0, "shear": 0}  # the glued joint held
     print(f"block to block: max shear error {err.max():.2e}, max penetration "
           f"{pen.max() / zone:.2e} zone")
+
+
+@pytest.mark.parametrize("apex", [20.0, 40.0])
+def test_a_slender_tip_pushed_into_a_platen_meets_it(apex):
+    """A triangle's tip (apex angle 20 or 40 degrees: neither side faces the platen) pushed
+    0.3 mm up into a fixed rigid platen 50 um above it: the tip node gets a contact on the
+    platen, keeps its sides when it springs back, and ends on the face. Without that the
+    tip passed into the platen unresisted (a specimen's corner tip sank 0.26 mm into the
+    biaxial example's platen and was thrown out at 100 m/s once a rebuild found it deep
+    inside)."""
+    from dfem.meshing.blockmesh import BlockMesh
+
+    h, w, g0 = 0.05, 2 * 0.05 * math.tan(math.radians(apex / 2)), 5e-5
+    tri = BlockMesh.from_blocks([(np.array([[0.0, 0.0], [w, 0.0], [w / 2, h]]),
+                                  np.array([[0, 1, 2]], dtype=np.int64))])
+    b = ModelBuilder()
+    r = b.add_blocks(tri, ROCK)
+    v, travel = 0.05, 3e-4
+    b.set_velocity(np.arange(r.start, r.start + 2), x=0.0, y=v)  # the base moves up
+    platen = b.add_rigid([[-0.05, h + g0], [w + 0.05, h + g0], [w + 0.05, h + g0 + 0.01],
+                          [-0.05, h + g0 + 0.01]], density=2000.0)
+    b.fix_body(platen)
+    model = b.finalize()
+    # a stiff contact (overlap well under a um here) and a skin of 0.4 mm, so the broad
+    # phase is rebuilt every 0.2 mm of the tip's travel, as on 1 mm zones
+    law = ContactLaw(name="flaw", normal_stiffness=1e13, shear_stiffness=5e12,
+                     friction_angle=PHI)
+    c = Contacts.build(model, [], {"flaw": law}, skin=4e-4)
+    s = Solver(model)
+    st = model.state()
+    for _ in range(10):  # ten runs of 30 um, each one chunk (a refresh check after each)
+        run(s, st, c, int(0.1 * travel / v / s.dt), chunk=200)
+    tip = r.start + 2
+    assert np.any(c.target_block() == 1)
+    # 5 um: the overlap of the contact under the tip's load (under 1 um at the end) and
+    # the tip's vibration; without the contact the tip ends 0.2-0.5 mm behind the face
+    assert st.node_x[tip, 1] - (h + g0) < 5e-6
+    assert st.body_f[platen, 1] > 0.0  # the tip pushes the platen up
