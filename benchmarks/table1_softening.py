@@ -76,8 +76,9 @@ SETUPS = {
 
 #: the biaxial runs' strain cap per set-up (test.max_axial_strain; default 0.10): a
 #: confined specimen of unbreakable triangles hardens after its first peak; at Eq. 7's
-#: stiffness every peak of the rock lies below 0.8 % axial strain (sigma_3 = 2 MPa: 10.2
-#: MPa at 0.74 %), so 2 % ends the 2 MPa run after its fall instead of at 10 %
+#: stiffness every peak of the rock lies below 0.7 % axial strain (sigma_3 = 2 MPa: 10.65
+#: MPa at 0.62 %), so 2 % ends the runs that never fall to 70 % of their peak (1 and 2
+#: MPa) there instead of at 10 %
 ROCK_STRAIN_CAP = {"recommended": 0.02}
 
 
