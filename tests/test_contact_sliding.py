@@ -315,6 +315,8 @@ def test_a_slender_tip_pushed_into_a_platen_meets_it(apex):
     for _ in range(10):  # ten runs of 30 um, each one chunk (a refresh check after each)
         run(s, st, c, int(0.1 * travel / v / s.dt), chunk=200)
     tip = r.start + 2
+    print(f"tip of {apex:g} deg: {1e6 * (st.node_x[tip, 1] - (h + g0)):.3f} um behind the "
+          f"face, platen force {st.body_f[platen, 1]:.4g} N/m")
     assert np.any(c.target_block() == 1)
     # 5 um: the overlap of the contact under the tip's load (under 1 um at the end) and
     # the tip's vibration; without the contact the tip ends 0.2-0.5 mm behind the face
