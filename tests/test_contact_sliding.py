@@ -319,6 +319,6 @@ def test_a_slender_tip_pushed_into_a_platen_meets_it(apex):
           f"face, platen force {st.body_f[platen, 1]:.4g} N/m")
     assert np.any(c.target_block() == 1)
     # 5 um: the overlap of the contact under the tip's load (under 1 um at the end) and
-    # the tip's vibration; without the contact the tip ends 0.2-0.5 mm behind the face
+    # the tip's vibration; without the contact the tip ends 0.22 mm behind the face
     assert st.node_x[tip, 1] - (h + g0) < 5e-6
     assert st.body_f[platen, 1] > 0.0  # the tip pushes the platen up
