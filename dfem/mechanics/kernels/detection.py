@@ -33,8 +33,12 @@ from dfem.mechanics.kernels.contact_layout import (
     CS_UN,
     CS_XI,
 )
-from dfem.mechanics.kernels.contact_track import (ROUND_FRAC, VERTEX_FRAC, _side_direction,
-                                                  track_edge)
+from dfem.mechanics.kernels.contact_track import (
+    ROUND_FRAC,
+    VERTEX_FRAC,
+    _side_direction,
+    track_edge,
+)
 from dfem.mechanics.kernels.coulomb import FAIL_NONE, MODE_OPEN
 
 
@@ -123,32 +127,25 @@ def _score(d, e, dirx, diry, edge_nodes, node_x):
 
 
 @njit(cache=True)
-def _over(x, y, e, edge_nodes, node_x):
-    """Point (x, y) projects onto edge e farther than VERTEX_FRAC of its length from
-    either end (see :func:`_inside`)."""
-    s = _seg_dist(x, y, e, edge_nodes, node_x)[2]
-    return VERTEX_FRAC < s < 1.0 - VERTEX_FRAC
+def _over_face(x, y, e, edge_nodes, node_x):
+    """(over, behind) of point (x, y) and edge e of a rigid body: over, its projection lies
+    on the edge farther than VERTEX_FRAC of the length from either end; behind, over and
+    inside the body (negative gap).
 
-
-@njit(cache=True)
-def _inside(x, y, e, edge_nodes, node_x):
-    """Point (x, y) lies behind edge e (negative gap) and projects within it.
-
-    Within VERTEX_FRAC of the edge length from either end it is not: there a node where
-    blocks meet lies on the target's vertex, behind the edge by round-off or the contact
-    overlap (a bonded body's outline node at a junction, which took its free outline side
-    from the incline below and the body stuck). Such a node is inside the target block. Where none of its free sides faces the target
-    (:func:`_sides_facing`), it still takes them: the tip of a slender block whose sides
-    both run obliquely to the target (a triangle's tip at a specimen's corner, pushed into
-    the platen) otherwise claimed no side and sank into the target unresisted, 0.26 mm deep
-    on the biaxial example at sigma_3 = 2 MPa, until a later rebuild found it with one
-    force that threw the node out at 100 m/s and read as the peak. Only against a rigid
-    target (a platen, a box wall): between deformable blocks the facing rule decides the
-    hand-over of a sliding joint's sides, and a node there that kept its sides near the
-    end of the edge it slid off held a persistent joint at 1.18 sigma_n tan 30.
+    A node over a rigid face that none of its free sides faces (:func:`_sides_facing`)
+    takes them once it is behind the face, and keeps them while it is over it: the tip of
+    a slender block whose sides both run obliquely to a platen (a triangle's tip at a
+    specimen's corner) otherwise had no contact and sank into the platen unresisted, 0.26
+    mm on the biaxial example at sigma_3 = 2 MPa, until a rebuild found it deep inside and
+    threw it out at 100 m/s. Near the face's ends a node where blocks meet lies on the
+    vertex, behind the edge by round-off or an overlap, and is not taken. Only rigid
+    targets: between deformable blocks the facing rule hands a sliding joint's sides on,
+    and a node that kept them near the end of the edge it slid off held a persistent
+    joint at 1.18 sigma_n tan 30.
     """
-    g = _seg_dist(x, y, e, edge_nodes, node_x)[1]
-    return g < 0.0 and _over(x, y, e, edge_nodes, node_x)
+    s = _seg_dist(x, y, e, edge_nodes, node_x)
+    over = VERTEX_FRAC < s[2] < 1.0 - VERTEX_FRAC
+    return over, over and s[1] < 0.0
 
 
 @njit(cache=True)
@@ -498,15 +495,14 @@ def detect(node_x, bnodes, node_block, node_bwd, node_fwd, edge_nodes, edge_bloc
             dcur = _seg_dist(x, y, ec, edge_nodes, node_x)[0]
             sd = _sides_facing(i, ec, dcur, node_x, node_bwd, node_fwd, edge_nodes,
                                edge_next, edge_prev)
-            if sd == 0 and block_rigid[edge_block[ec]] != 0 and _over(x, y, ec, edge_nodes,
-                                                                       node_x):
-                # facing nothing, but over the rigid target's face: inside it, the sides no
-                # other contact holds; in front of it, the sides it holds (the tip that
-                # met the face and sprang back keeps them for its return, which comes
-                # between rebuilds)
-                if _inside(x, y, ec, edge_nodes, node_x):
+            if sd == 0 and block_rigid[edge_block[ec]] != 0:
+                # facing nothing, but over a rigid face (_over_face): behind it, the sides
+                # no other contact holds; in front, those it holds (a tip that sprang back
+                # keeps them for its return, which may come between rebuilds)
+                over, behind = _over_face(x, y, ec, edge_nodes, node_x)
+                if behind:
                     sd = (1 if node_bwd[i] >= 0 else 0) | (2 if node_fwd[i] >= 0 else 0)
-                else:
+                elif over:
                     sd = cside[c]
             if c == recv:
                 sd |= freed
@@ -557,9 +553,9 @@ def detect(node_x, bnodes, node_block, node_bwd, node_fwd, edge_nodes, edge_bloc
             if block_rigid[bi] == 0:
                 fac = _sides_facing(i, e, cand_d[u], node_x, node_bwd, node_fwd,
                                     edge_nodes, edge_next, edge_prev)
-                if fac == 0 and block_rigid[cand_b[u]] != 0 and _inside(x, y, e, edge_nodes,
-                                                                         node_x):
-                    fac = 3  # no side faces the target, but the node is inside it
+                if fac == 0 and block_rigid[cand_b[u]] != 0 and \
+                        _over_face(x, y, e, edge_nodes, node_x)[1]:
+                    fac = 3  # no side faces the rigid face, but the node is behind it
                 take &= fac
             if take == 0:
                 continue
