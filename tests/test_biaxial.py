@@ -275,3 +275,25 @@ def test_resume_after_the_isotropic_stage_repeats_the_run(tmp_path):
               "isotropic_axial_strain", "isotropic_lateral_strain"):
         assert ra[k] == rb[k], k
     assert (a / "history.csv").read_bytes() == (b / "history.csv").read_bytes()
+
+
+def test_a_dip_before_any_failure_does_not_stop_the_run():
+    """Trigon blocks with Table 1's soft flaws, sigma_3 = 1 MPa: after the isotropic stage
+    the deviator rises to 46 kPa and dips to 32 kPa while the axial wave settles, with no
+    flaw failed. That is not a post-peak fall: the run goes on to its strain cap (it
+    stopped there at 6,800 cycles, "peak" 1.046 MPa, and the rock's envelope read it)."""
+    scene = load_scene(EX / "biaxial.toml", [
+        'tessellation.kind="trigon"', "materials.flaw.normal_stiffness=40e9",
+        "materials.flaw.shear_stiffness=20e9", 'materials.flaw.softening="linear"',
+        "materials.flaw.fracture_energy_tension=30.25",
+        "materials.flaw.fracture_energy_shear=302.5", "materials.flaw.cohesion=1006823.85",
+        "materials.flaw.friction_angle=30.0", "materials.flaw.tensile_strength=1.0e6",
+        "test.confining_stress=1e6", "test.max_axial_strain=4e-4", "output.vtu_every=0",
+        "solver.threads=1"])
+    res = run_scene(scene, None, progress=False, pictures=False)
+    print(f"cycles {res['cycles']}, peak {res['peak_axial_stress'] / 1e6:.4f} MPa at "
+          f"{res['axial_strain_at_peak']:.2e}, cracks {res['cracks']}")
+    assert res["cracks"]["tension"] + res["cracks"]["shear"] == 0
+    # ran on to the cap: the last row's strain at 4e-4 (one history row past it at most)
+    assert res["axial_strain_at_peak"] > 3e-4
+    assert not res["peak_reached"]

@@ -178,7 +178,11 @@ class Biaxial:
         # stage's strains from the reference configuration
         self.ref = {"y0": self.y_top0, "dw0": 0.0, "iso_axial_strain": 0.0,
                     "iso_lateral_strain": 0.0}
-        self.post_peak = post_peak_stop("deviatoric_stress", stop_fraction(self.t))
+        # only after a failure (a failed flaw or a slipped joint): the deviator starts from
+        # the isotropic stage's state, and its settling ripple (46 kPa, then 32 kPa on Trigon
+        # blocks with Table 1's flaws at sigma_3 = 1 MPa) is no post-peak fall
+        self.post_peak = post_peak_stop("deviatoric_stress", stop_fraction(self.t),
+                                        after_failure=True)
         t = self.t
         self.e_max = MAX_AXIAL_STRAIN if t.max_axial_strain is None else float(
             t.max_axial_strain)
