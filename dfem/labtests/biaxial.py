@@ -4,7 +4,9 @@ The specimen and the axial loading are the UCS's (:mod:`dfem.labtests.ucs`): a r
 on a fixed rigid platen, a rigid top platen moving down at ``test.platen_velocity`` (with
 the UCS's approach stage, ``test.approach_velocity``), smooth platens unless
 ``test.platen_friction_angle`` says otherwise, and the same post-peak stop rule
-(``test.stop_post_peak``), applied to the deviatoric stress sigma_1 - sigma_3. A confined
+(``test.stop_post_peak``), applied to the deviatoric stress sigma_1 - sigma_3 once a flaw
+or a joint has failed (as the Brazilian's: before, a dip is the isotropic stage's
+settling ripple). A confined
 specimen may harden without a peak: ``test.max_axial_strain`` (default 0.10, the UCS's
 cap) then ends the run at that strain, and ``peak_reached`` is false.
 
