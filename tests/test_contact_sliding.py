@@ -292,6 +292,7 @@ def test_a_slender_tip_pushed_into_a_platen_meets_it(apex):
     tip passed into the platen unresisted (a specimen's corner tip sank 0.26 mm into the
     biaxial example's platen and was thrown out at 100 m/s once a rebuild found it deep
     inside)."""
+    from dfem.mechanics.contact.driver import attach
     from dfem.meshing.blockmesh import BlockMesh
 
     h, w, g0 = 0.05, 2 * 0.05 * math.tan(math.radians(apex / 2)), 5e-5
@@ -311,14 +312,15 @@ def test_a_slender_tip_pushed_into_a_platen_meets_it(apex):
                      friction_angle=PHI)
     c = Contacts.build(model, [], {"flaw": law}, skin=4e-4)
     s = Solver(model)
+    attach(s, c)  # the time step with the contact stiffness, before the steps are counted
     st = model.state()
-    for _ in range(10):  # ten runs of 30 um, each one chunk (a refresh check after each)
-        run(s, st, c, int(0.1 * travel / v / s.dt), chunk=200)
+    run(s, st, c, int(travel / v / s.dt), chunk=200)
+    assert st.node_x[r.start, 1] == pytest.approx(travel, rel=1e-3)  # the base's travel
     tip = r.start + 2
     print(f"tip of {apex:g} deg: {1e6 * (st.node_x[tip, 1] - (h + g0)):.3f} um behind the "
           f"face, platen force {st.body_f[platen, 1]:.4g} N/m")
     assert np.any(c.target_block() == 1)
     # 5 um: the overlap of the contact under the tip's load (under 1 um at the end) and
-    # the tip's vibration; without the contact the tip ends 0.22 mm behind the face
+    # the tip's vibration; without the contact the tip ends 0.25 mm behind the face
     assert st.node_x[tip, 1] - (h + g0) < 5e-6
     assert st.body_f[platen, 1] > 0.0  # the tip pushes the platen up

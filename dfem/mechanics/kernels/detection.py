@@ -464,6 +464,11 @@ def detect(node_x, bnodes, node_block, node_bwd, node_fwd, edge_nodes, edge_bloc
             if best >= 0:
                 ci[c, CI_EDGE] = cand_e[best]
                 cs[c, CS_XI] = cand_s[best]
+        want = 3  # the node's sides: bit 1 backward, bit 2 forward
+        if node_bwd[i] < 0:
+            want &= 2
+        if node_fwd[i] < 0:
+            want &= 1
         # unbonded contacts: re-derive the sides they carry from the current geometry; a
         # lost contact's sides pass to the node's touching contact (_lost_sides)
         freed, recv, lost = 0, -1, 0
@@ -501,7 +506,7 @@ def detect(node_x, bnodes, node_block, node_bwd, node_fwd, edge_nodes, edge_bloc
                 # keeps them for its return, which may come between rebuilds)
                 over, behind = _over_face(x, y, ec, edge_nodes, node_x)
                 if behind:
-                    sd = (1 if node_bwd[i] >= 0 else 0) | (2 if node_fwd[i] >= 0 else 0)
+                    sd = want
                 elif over:
                     sd = cside[c]
             if c == recv:
@@ -524,11 +529,6 @@ def detect(node_x, bnodes, node_block, node_bwd, node_fwd, edge_nodes, edge_bloc
         covered = 0
         for t in range(nptr[i], nptr[i + 1]):
             covered |= cside[nidx[t]]
-        want = 3
-        if node_bwd[i] < 0:
-            want &= 2
-        if node_fwd[i] < 0:
-            want &= 1
         free = want & ~covered
         if free == 0:
             continue
