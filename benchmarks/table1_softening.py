@@ -4,8 +4,9 @@ its own synthetic rock's biaxial envelope.
 Run: ``.venv/bin/python benchmarks/table1_softening.py`` (50 min on one core: 14 the
 calibration, 32 the rock, 3.4 the box;
 the runs go through the run cache, so a second call reads them back). Options:
-``--setups recommended_table1`` (names of :data:`SETUPS`), ``--workers 1``, ``--json
-PATH``; ``--markdown PATH`` prints the table of a written JSON.
+``--setups recommended_table1`` (names of :data:`SETUPS`), ``--workers 1``, ``--seeds 1``
+(box tessellations per normal stress: the distance is then their mean's, with seed 1's
+beside it), ``--json PATH``; ``--markdown PATH`` prints the table of a written JSON.
 
 Per set-up, three steps, each the CLI command docs/setups.md gives ("The contact stiffness
 and the softening law"), with the set-up's keys:
@@ -29,6 +30,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -87,8 +90,9 @@ def _sets(d: dict) -> list[str]:
             for k, v in d.items()]
 
 
-def measure(name: str, workers: int, tmp: Path, cache) -> dict:
-    """Calibrate, the rock's envelope, the box, and the distances, for one set-up."""
+def measure(name: str, workers: int, tmp: Path, cache, seeds: int = 1) -> dict:
+    """Calibrate, the rock's envelope, the box (over ``seeds`` tessellations, seed 1 and
+    on), and the distances of the box's seed mean and of its seed 1, for one set-up."""
     keys = {**SETUPS[name], **RUN}
     t0 = time.perf_counter()
     cal = calibrate(load_scene(ROOT / "examples" / "ucs.toml", _sets(keys)), TARGET_UCS,
@@ -104,12 +108,19 @@ def measure(name: str, workers: int, tmp: Path, cache) -> dict:
     t2 = time.perf_counter()
     box = envelope(load_scene(ROOT / "examples" / "direct_shear_trigon.toml",
                               _sets({**keys, "joints.0.persistence": 0.0})),
-                   NORMAL, tmp / f"{name}_box", workers=workers, progress=False, cache=cache)
+                   NORMAL, tmp / f"{name}_box", seeds=seeds, workers=workers, progress=False,
+                   cache=cache)
     steps = {"calibration": t1 - t0, "rock": t2 - t1, "box": time.perf_counter() - t2}
     fit = rock["fit"]
     m = box["mean"]
     dist = [p / shear_strength(fit, sn) - 1.0 if fit["valid"] else None
             for sn, p in zip(m["normal_stress"], m["peak_mean"], strict=True)]
+    first = {float(r["normal_stress"]): float(r["peak_shear_stress"]) for r in box["rows"]
+             if int(r["seed"]) == 1}
+    dist1 = [first[sn] / shear_strength(fit, sn) - 1.0 if fit["valid"] else None
+             for sn in m["normal_stress"]]
+    # the standard error of the seed mean [Pa] (0 with one seed)
+    se = [sd / np.sqrt(n) for sd, n in zip(m["peak_std"], m["runs"], strict=True)]
     return {
         "setup": name,
         "keys": keys,
@@ -121,10 +132,13 @@ def measure(name: str, workers: int, tmp: Path, cache) -> dict:
         "normal_stress": m["normal_stress"],
         "box_peak": m["peak_mean"],
         "box_peaked": m["peaked"],
+        "seeds": seeds,
+        "box_peak_standard_error": se,
         "envelope_shear_strength": [shear_strength(fit, sn) if fit["valid"] else None
                                     for sn in m["normal_stress"]],
         "distance": dist,
         "within_15_percent": [d is not None and abs(d) <= 0.15 for d in dist],
+        "distance_seed_1": dist1,
         # the steps' wall time here (near 0 for runs read from the cache) and the runs' own
         # (as first run)
         "step_wall_time_s": steps,
@@ -140,6 +154,8 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--json", default=str(OUT))
     ap.add_argument("--no-cache", action="store_true", help="run every test again")
+    ap.add_argument("--seeds", type=int, default=1,
+                    help="box tessellations per normal stress (the distance is their mean's)")
     a = ap.parse_args(argv)
     names = [s for s in a.setups.split(",") if s]
     for s in names:
@@ -147,7 +163,9 @@ def main(argv: list[str] | None = None) -> dict:
             ap.error(f"--setups: {s!r} is not one of {sorted(SETUPS)}")
     tmp = Path(tempfile.mkdtemp(prefix="dfem_table1_"))
     cache = None if a.no_cache else RunCache()
-    rows = [measure(s, a.workers, tmp, cache) for s in names]
+    if a.seeds < 1:
+        ap.error(f"--seeds: {a.seeds} must be at least 1")
+    rows = [measure(s, a.workers, tmp, cache, a.seeds) for s in names]
     report = {**header(__file__, argv), "rows": rows}
     save(report, a.json, markdown(report))
     return report
@@ -160,7 +178,10 @@ def markdown(report: dict) -> str:
            "|---|---|---|" + "---:|" * len(sns)]
     for r in report["rows"]:
         f, c = r["rock"]["fit"], r["calibration"]
-        cells = [("-" if d is None else f"{100 * d:+.1f} %") for d in r["distance"]]
+        one = r.get("distance_seed_1", [None] * len(r["distance"]))
+        cells = [("-" if d is None else f"{100 * d:+.1f} %")
+                 + ("" if r.get("seeds", 1) == 1 or d1 is None else f" (seed 1 {100 * d1:+.1f} %)")
+                 for d, d1 in zip(r["distance"], one, strict=True)]
         out.append(f"| {r['setup']} | {c['cohesion'] * 1e-6:.6g} ({c['ucs'] * 1e-6:.3f}) |"
                    f" {f['cohesion'] * 1e-6:.3f}, {f['friction_angle']:.1f} deg,"
                    f" {f['r_squared']:.4g} | " + " | ".join(cells) + " |")

@@ -194,3 +194,28 @@ def test_keep_force_keeps_a_touching_contacts_force():
     keep_force(2, 0.4e-3, 1.0e-3, 5e-6, cs)  # open: nothing to keep
     assert cs[1, lay.CS_OFF] == cs[2, lay.CS_OFF] == 0.0
     assert cs[1, lay.CS_TAU] == cs[2, lay.CS_TAU] == 2.0e5
+
+
+def test_the_platen_holds_the_normal_stress_through_slip_onset():
+    """The paper's persistence specimen (100 x 50 mm) with the recommended set-up and the
+    sections 6-8 flaws, k = 1 at 0.9 MPa. At slip onset the upper half bounces on the
+    joint's springs; with the servo gain factor 0.2 the platen's normal stress swung
+    -1.8 / +2.8 % about its target and the shear stress followed it to 1.0208 sigma_n tan 30
+    at 0.06 mm (the paper run's +2.0 %). With the direct shear's gain factor 0.5
+    (labtests.direct_shear.NORMAL_SERVO_GAIN): swing -0.3 / +0.6 %, peak 1.0021. The peak
+    is read against the *target* normal stress, as the paper report reads it."""
+    scene = load_scene(ROOT / "examples" / "direct_shear_recommended.toml", [
+        "joints.0.persistence=1.0", "test.normal_stress=0.9e6", "output.vtu_every=0",
+        "solver.threads=1", "test.max_shear_displacement=0.4e-3",
+        "materials.flaw.friction_angle=30.0", "materials.flaw.tensile_strength=1.0e6",
+        "output.history_every=20"])
+    lab = build_test(scene)
+    res = run_test(lab, None, progress=False, pictures=False)
+    peak = res["peak_shear_stress"] / (0.9e6 * math.tan(math.radians(30.0)))
+    sn = np.array([r["normal_stress"] for r in lab.rows if r["shear_displacement"] > 3e-5])
+    print(f"k = 1, 0.9 MPa: peak {peak:.4f}, normal stress {sn.min() / 0.9e6:.4f}.."
+          f"{sn.max() / 0.9e6:.4f} of the target")
+    # 2 %: the k = 1 bound of the fidelity acceptance (gain 0.2: 1.0208)
+    assert peak <= 1.02
+    # 1.5 %: half way between the swing measured at gain 0.5 (0.6 %) and at 0.2 (2.8 %)
+    assert np.abs(sn / 0.9e6 - 1.0).max() <= 0.015

@@ -66,6 +66,15 @@ CONSOLIDATION_MAX_STEPS = 200_000
 #: test.max_shear_displacement unset: 10 % of the specimen width, far past where a brittle
 #: specimen peaks, so that a run stops at its confirmed peak, not at an arbitrary length
 MAX_SHEAR_FRACTION = 0.10
+#: the platen servo's gain factor (ModelBuilder.servo_body), 0.5 where the servo default is
+#: 0.2: the gain is sized against the stiff platen contact, but the platen holds the upper
+#: half on the joint's far softer springs, and at a persistent joint's slip onset that half
+#: bounces on them. At 0.2 the normal stress swung -1.8 / +2.8 % about its target and the
+#: shear stress followed (the paper's persistence specimen, recommended set-up, k = 1, 0.9
+#: MPa: 1.0208 sigma_n tan 30); at 0.5 the swing is -0.3 / +0.6 % and the peak 1.0021, at
+#: 0.3-2.4 MPa 0.9991-1.0083 (tests/test_direct_shear_k1_sweep.py); the PI's integral time
+#: follows the factor (8 / a steps, docs/theory.md, "Servo")
+NORMAL_SERVO_GAIN = 0.5
 
 
 def max_shear_displacement(scene) -> float:
@@ -198,7 +207,8 @@ class DirectShear:
         stress vertically. Its rotation is prescribed (zero) for "platen", free for
         "tilting_platen"."""
         b.set_body_velocity(platen, x=0.0, r=None if self.tilting else 0.0)
-        b.servo_body(platen, "y", self.t.normal_stress, self.W, push=-1)
+        b.servo_body(platen, "y", self.t.normal_stress, self.W, push=-1,
+                     gain_factor=NORMAL_SERVO_GAIN)
 
     # ------------------------------------------------------------------ contacts
     def build_model(self) -> None:
