@@ -153,6 +153,19 @@ def test_sides_of_a_lost_contact_stay_loaded(sn):
     assert r <= 1.02
 
 
+def _paper_specimen_k1(sn, dmax, every):
+    """The paper's 100 x 50 mm specimen, recommended set-up, sections 6-8 flaws (30 deg,
+    T = 1.0 MPa), a persistent 30 degree joint at ``sn``, sheared to ``dmax``, a history
+    row every ``every`` steps: the built test (its rows) and its result."""
+    scene = load_scene(ROOT / "examples" / "direct_shear_recommended.toml", [
+        "joints.0.persistence=1.0", f"test.normal_stress={sn}", "output.vtu_every=0",
+        "solver.threads=1", f"test.max_shear_displacement={dmax}",
+        "materials.flaw.friction_angle=30.0", "materials.flaw.tensile_strength=1.0e6",
+        f"output.history_every={every}"])
+    lab = build_test(scene)
+    return lab, run_test(lab, None, progress=False, pictures=False)
+
+
 def test_a_node_past_a_sharp_tip_does_not_hold_the_joint():
     """The paper's 100 x 50 mm specimen with the recommended set-up and the sections 6-8
     flaws, k = 1 at 1.5 MPa: near 1.6 mm a triangle whose 51 degree tip rests on the joint
@@ -161,14 +174,8 @@ def test_a_node_past_a_sharp_tip_does_not_hold_the_joint():
     (benchmarks/k1_rebuilds.py --normal-stress 1.5e6 --window 1.59e-3,1.70e-3). Past a
     convex corner the point is outside the block once it is outside the other flank's line
     by more than the corner's rounding (kernels.contact_track.corner_gap). Measured
-    1.0011. 2 %: the k = 1 bound of the fidelity acceptance."""
-    scene = load_scene(ROOT / "examples" / "direct_shear_recommended.toml", [
-        "joints.0.persistence=1.0", "test.normal_stress=1.5e6", "output.vtu_every=0",
-        "solver.threads=1", "test.max_shear_displacement=1.75e-3",
-        "materials.flaw.friction_angle=30.0", "materials.flaw.tensile_strength=1.0e6",
-        "output.history_every=50"])
-    lab = build_test(scene)
-    run_test(lab, None, progress=False, pictures=False)
+    1.0007. 2 %: the k = 1 bound of the fidelity acceptance."""
+    lab, _ = _paper_specimen_k1(1.5e6, 1.75e-3, 50)
     f = 1.5e6 * math.tan(math.radians(30.0))
     r = max(r["shear_stress"] for r in lab.rows if r["shear_displacement"] > 1e-4) / f
     print(f"past the tip, 1.5 MPa: {r:.4f}")
@@ -204,13 +211,7 @@ def test_the_platen_holds_the_normal_stress_through_slip_onset():
     at 0.06 mm (the paper run's +2.0 %). With the direct shear's gain factor 0.5
     (labtests.direct_shear.NORMAL_SERVO_GAIN): swing -0.3 / +0.6 %, peak 1.0021. The peak
     is read against the *target* normal stress, as the paper report reads it."""
-    scene = load_scene(ROOT / "examples" / "direct_shear_recommended.toml", [
-        "joints.0.persistence=1.0", "test.normal_stress=0.9e6", "output.vtu_every=0",
-        "solver.threads=1", "test.max_shear_displacement=0.4e-3",
-        "materials.flaw.friction_angle=30.0", "materials.flaw.tensile_strength=1.0e6",
-        "output.history_every=20"])
-    lab = build_test(scene)
-    res = run_test(lab, None, progress=False, pictures=False)
+    lab, res = _paper_specimen_k1(0.9e6, 0.4e-3, 20)
     peak = res["peak_shear_stress"] / (0.9e6 * math.tan(math.radians(30.0)))
     sn = np.array([r["normal_stress"] for r in lab.rows if r["shear_displacement"] > 3e-5])
     print(f"k = 1, 0.9 MPa: peak {peak:.4f}, normal stress {sn.min() / 0.9e6:.4f}.."
