@@ -53,6 +53,8 @@ def test_persistent_joint_peak_is_friction(loading):
     res = run_test(lab, None, progress=False, pictures=False)
     assert res["normal_loading"] == loading
     friction = sn * math.tan(math.radians(30.0))
+    print(f"{loading}: peak {res['peak_shear_stress'] / friction:.4f}, residual "
+          f"{res['residual_shear_stress'] / friction:.4f} sigma_n tan 30")
     # 3 %: the tolerance for the persistent-joint peak
     assert res["peak_shear_stress"] == pytest.approx(friction, rel=0.03)
     assert res["residual_shear_stress"] == pytest.approx(friction, rel=0.03)
@@ -89,6 +91,7 @@ def test_persistent_joint_does_not_snag_at_block_junctions():
     d = np.array([r["shear_displacement"] for r in lab.rows])
     tau = np.array([r["shear_stress"] for r in lab.rows])
     ratio = tau[d > 0.3e-3] / (sn * math.tan(math.radians(30.0)))
+    print(f"seed 3, 0.3-0.85 mm: {ratio.min():.4f}-{ratio.max():.4f} sigma_n tan 30")
     # 3 %: the tolerance for the persistent joint, here at every history row once
     # the joint slides (from 0.3 mm on; measured 0.98-1.00 with the corner rules)
     assert ratio.max() < 1.03 and ratio.min() > 0.97

@@ -2,8 +2,8 @@
 "Servo: integral action and a moving target").
 
 Runs examples/direct_shear.toml at 0.3 MPa, k = 0.5, seed 1 with the proportional servo
-(``integral_steps = 0``) and the PI servo at integral times of 30, 40 (the default), 100 and
-300 steps; reports the peak, the platen stress at the peak, and for the proportional servo
+(``integral_steps = 0``) and the PI servo at integral times of 16 (the default, 8 over the
+platen's gain factor 0.5), 40, 100 and 300 steps; reports the peak, the platen stress at the peak, and for the proportional servo
 how well the lag predicted from the history (dilation rate / gain) matches the measured
 stress error. Then the constant-normal-stiffness case at k_n = 1e11 Pa/m (1 MPa, k = 0.5):
 the largest |platen stress - target| after the first 20 history rows, P against PI.
@@ -24,8 +24,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 OUT = ROOT / "benchmarks" / "results" / "servo_lag.json"
 BASE = ["output.vtu_every=0", "joints.0.persistence=0.5"]
-CASES = [("lag", n, ["test.normal_stress=0.3e6"]) for n in (0, 30, 40, 100, 300)] + \
-        [("cns", n, ["test.normal_stress=1e6", "test.normal_stiffness=1e11"]) for n in (0, 40)]
+CASES = [("lag", n, ["test.normal_stress=0.3e6"]) for n in (0, 16, 40, 100, 300)] + \
+        [("cns", n, ["test.normal_stress=1e6", "test.normal_stiffness=1e11"]) for n in (0, 16)]
 
 
 def run(case):
@@ -37,11 +37,13 @@ def run(case):
 
     import dfem.mechanics.builder as builder
     from dfem.io.history import read_history_csv
+    from dfem.labtests.direct_shear import NORMAL_SERVO_GAIN
     from dfem.labtests.run import build_test, run_test
     from dfem.scene import load_scene
 
-    # integral_steps defaults to SERVO_INTEGRAL_FACTOR / gain_factor (0.2): set it per run
-    builder.SERVO_INTEGRAL_FACTOR = steps * 0.2
+    # integral_steps defaults to SERVO_INTEGRAL_FACTOR / gain_factor (the platen's): set it
+    # per run
+    builder.SERVO_INTEGRAL_FACTOR = steps * NORMAL_SERVO_GAIN
     lab = build_test(load_scene(ROOT / "examples" / "direct_shear.toml", BASE + sets))
     with tempfile.TemporaryDirectory() as tmp:
         res = run_test(lab, tmp, pictures=False, progress=False)
