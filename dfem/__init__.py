@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import importlib
 
-__version__ = "0.5.0"
+__version__ = "0.6.0"
 
 from dfem import jit_cache as _jit_cache  # noqa: E402
 
