@@ -115,8 +115,10 @@ def measure(name: str, workers: int, tmp: Path, cache, seeds: int = 1) -> dict:
     m = box["mean"]
     dist = [p / shear_strength(fit, sn) - 1.0 if fit["valid"] else None
             for sn, p in zip(m["normal_stress"], m["peak_mean"], strict=True)]
+    # the scene's own tessellation (seed 1), the one a single-seed run measures
+    s0 = min(int(r["seed"]) for r in box["rows"])
     first = {float(r["normal_stress"]): float(r["peak_shear_stress"]) for r in box["rows"]
-             if int(r["seed"]) == 1}
+             if int(r["seed"]) == s0}
     dist1 = [first[sn] / shear_strength(fit, sn) - 1.0 if fit["valid"] else None
              for sn in m["normal_stress"]]
     # the standard error of the seed mean [Pa] (0 with one seed)
