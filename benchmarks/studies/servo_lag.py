@@ -5,10 +5,10 @@ Runs examples/direct_shear.toml at 0.3 MPa, k = 0.5, seed 1 with the proportiona
 (``integral_steps = 0``) and the PI servo at integral times of 16 (the default, 8 over the
 platen's gain factor 0.5), 40, 100 and 300 steps; reports the peak, the platen stress at
 the peak, and for the proportional servo how well the lag predicted from the history
-(dilation rate / gain) matches the measured stress error. Then the constant-normal-stiffness case at k_n = 1e11 Pa/m (1 MPa, k = 0.5):
-the largest |platen stress - target| after the first 20 history rows, P against PI.
-Two runs side by side (both cores), about 2 minutes; JSON in
-benchmarks/results/servo_lag.json.
+(dilation rate / gain) matches the measured stress error. Then the constant normal
+stiffness case at k_n = 1e11 Pa/m (1 MPa, k = 0.5): the largest |platen stress - target|
+after the first 20 history rows, P against PI. Two runs side by side (both cores), about
+2 minutes; JSON in benchmarks/results/servo_lag.json.
 
     python benchmarks/studies/servo_lag.py
 """
