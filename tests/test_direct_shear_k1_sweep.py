@@ -210,8 +210,9 @@ def test_the_platen_holds_the_normal_stress_through_slip_onset():
     -1.8 / +2.8 % about its target and the shear stress followed it to 1.0208 sigma_n tan 30
     at 0.06 mm (the paper run's +2.0 %). With the direct shear's gain factor 0.5
     (labtests.direct_shear.NORMAL_SERVO_GAIN): swing -0.3 / +0.6 %, peak 1.0021. The peak
-    is read against the *target* normal stress, as the paper report reads it."""
-    lab, res = _paper_specimen_k1(0.9e6, 0.4e-3, 20)
+    is read against the *target* normal stress, as the paper report reads it. Sheared to
+    0.15 mm, past slip onset (0.05-0.09 mm): the same figures as to 0.4 mm, at either gain."""
+    lab, res = _paper_specimen_k1(0.9e6, 0.15e-3, 20)
     peak = res["peak_shear_stress"] / (0.9e6 * math.tan(math.radians(30.0)))
     sn = np.array([r["normal_stress"] for r in lab.rows if r["shear_displacement"] > 3e-5])
     print(f"k = 1, 0.9 MPa: peak {peak:.4f}, normal stress {sn.min() / 0.9e6:.4f}.."
