@@ -2,7 +2,7 @@
 
     python benchmarks/compile_events.py [SCENE] [--set KEY=VALUE ...] [--cold] [--json PATH]
 
-Runs SCENE (default: the demo's scene, examples/direct_shear.toml, shortened to 0.05 mm of
+Runs SCENE (default: the paper's direct shear scene, examples/direct_shear.toml, shortened to 0.05 mm of
 shear: the compile does not depend on the run's length) in this process with a listener on
 numba's ``numba:compile`` event, which numba fires only for a real compilation (a function
 loaded from the on-disk cache fires none). Prints one line per compiled function (its own

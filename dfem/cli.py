@@ -199,7 +199,8 @@ def _add_paper(sub) -> None:
 
 
 def _add_demo(sub) -> None:
-    d = sub.add_parser("demo", help="the default direct shear test (k = 0.5, closed joints, 1 MPa)")
+    d = sub.add_parser("demo", help="the default direct shear test: the recommended set-up"
+                       " (examples/direct_shear_recommended.toml: k = 0.5, closed joints, 1 MPa)")
     d.add_argument("-o", "--out", default="out/demo")
     d.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     sub.add_parser("compile", help="compile the numba kernels once (about a minute), ahead"
