@@ -27,8 +27,13 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _report import header  # noqa: E402
 
 from dfem.studies.paper_scenes import SERIES_30
 
@@ -84,7 +89,7 @@ def main(argv=None) -> int:
           f"{math.tan(math.radians(30 + r['tilt_deg'])) / math.tan(math.radians(30)):.4f})")
     if a.json:
         with open(a.json, "w") as fh:
-            json.dump(r, fh, indent=2)
+            json.dump({**header(__file__, argv), **r}, fh, indent=2)
     return 0
 
 

@@ -74,6 +74,17 @@ SETUPS = {
                            "materials.flaw.softening": "linear",
                            "materials.flaw.fracture_energy_tension": 30.25,
                            "materials.flaw.fracture_energy_shear": 302.5},
+    # the other flaw laws and stiffnesses on the same Trigon blocks, each calibrated: the
+    # brittle Coulomb law at Table 1's and at Eq. 7's stiffness, and the linear softening
+    # law at Eq. 7 with G_I = 10 J/m^2 (about plaster's K_IC^2 / E), G_II = 10 G_I
+    "brittle_table1": {"tessellation.kind": "trigon"},
+    "brittle_eq7": {"tessellation.kind": "trigon", "materials.flaw.normal_stiffness": "auto",
+                    "materials.flaw.shear_stiffness": "auto"},
+    "linear10_eq7": {"tessellation.kind": "trigon", "materials.flaw.normal_stiffness": "auto",
+                     "materials.flaw.shear_stiffness": "auto",
+                     "materials.flaw.softening": "linear",
+                     "materials.flaw.fracture_energy_tension": 10.0,
+                     "materials.flaw.fracture_energy_shear": 100.0},
 }
 
 
@@ -81,8 +92,8 @@ SETUPS = {
 #: confined specimen of unbreakable triangles hardens after its first peak; at Eq. 7's
 #: stiffness every peak of the rock lies below 0.7 % axial strain (sigma_3 = 2 MPa: 10.65
 #: MPa at 0.62 %), so 2 % ends the runs that never fall to 70 % of their peak (1 and 2
-#: MPa) there instead of at 10 %
-ROCK_STRAIN_CAP = {"recommended": 0.02}
+#: MPa) there instead of at 10 % (a run whose peak is the cap says peak_reached false)
+ROCK_STRAIN_CAP = {"recommended": 0.02, "brittle_eq7": 0.02, "linear10_eq7": 0.02}
 
 
 def _sets(d: dict) -> list[str]:
