@@ -161,7 +161,9 @@ def plot_direct_shear(history, path: str | Path | None = None, *, title: str = "
     _mark_peak(ax, u, tau, "{:.2f} MPa")
     ax.set_ylabel("shear stress [MPa]")
     sn = h.get("normal_stress")
-    sub = (f", normal stress {np.nanmedian(sn) * 1e-6:.2f} MPa"
+    # the normal stress the platen held (the median of the history), beside the target the
+    # title names
+    sub = (f"; measured normal stress {np.nanmedian(sn) * 1e-6:.2f} MPa"
            if sn is not None and len(sn) and np.any(np.isfinite(sn)) else "")
     ax.set_title((title or "Direct shear") + sub, wrap=True)
     ax.grid(alpha=0.3)
