@@ -89,6 +89,9 @@ def _mark_peak(ax, x, y, fmt):
         ax.plot(x[i], y[i], "o", color="tab:red", ms=5, zorder=3)
         ax.annotate(fmt.format(y[i]), (x[i], y[i]), textcoords="offset points",
                     xytext=(6, 6), fontsize=8, color="tab:red")
+        # headroom for the label above the peak, which would else sit on the frame
+        lo, hi = ax.get_ylim()
+        ax.set_ylim(lo, max(hi, y[i] + 0.1 * (hi - lo)))
 
 
 def _strain_curve(eps, stress, *, ylabel: str, xlabel: str, title: str, fmt: str,
