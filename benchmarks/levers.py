@@ -6,7 +6,8 @@ minutes on two cores). Options: ``--setups fixed,rising`` (names of :data:`SETUP
 ``--workers 2``, ``--json PATH``; ``--markdown PATH`` prints the tables of a written JSON,
 ``--combine A.json B.json ...`` one table of several reports side by side, ``--trend
 SETUP[,OTHER] A.json ...`` the means over seeds per k with the paired differences between
-neighbouring k (and SETUP - OTHER at k = 0).
+neighbouring k (and SETUP - OTHER at k = 0), ``--spread SETUP,SETUP,... A.json ...`` the
+set-ups' means over seeds at k = 0 and their spread (the block sizes).
 
 Every run is the paper run's persistence scene (examples/direct_shear.toml with the
 sections 6-8 properties, :data:`dfem.studies.paper.SERIES_30`) at persistence k and
@@ -74,6 +75,13 @@ SETUPS = {
 
 # the recommended set-up with the flaws' tensile strength halved (the section 7 pair)
 SETUPS["recommended_T05"] = {**SETUPS["recommended"], "materials.flaw.tensile_strength": 0.5e6}
+# the recommended set-up on 5, 9 and 11 mm blocks (7 mm: "recommended"), the zones scaled
+# with the blocks as the paper's block-size study scales them (2 mm on 7 mm, at most 6 mm;
+# dfem.studies.paper._block_size_sets), the same cohesion: the block-size effect over seeds
+for _L in (5, 9, 11):
+    SETUPS[f"recommended_L{_L}"] = {**SETUPS["recommended"],
+                                    "tessellation.edge_length": _L * 1e-3,
+                                    "mesh.zone_size": min(_L * 1e-3 * 2.0 / 7.0, 0.006)}
 
 
 def _floats(s: str) -> list[float]:
@@ -217,8 +225,37 @@ def trends(paths: list[str], setup: str, other: str | None = None) -> str:
     return "\n".join(out)
 
 
+def spread(paths: list[str], setups: list[str], k: float = 0.0) -> str:
+    """Over the seeds of several reports, at persistence ``k``: each set-up's mean peak per
+    normal stress with its standard error, and the spread of those means, (max - min) /
+    mean of the means (the block-size effect when the set-ups differ in block size only)."""
+    rows = [r for p in paths for r in json.loads(Path(p).read_text())["rows"]
+            if "error" not in r and r["k"] == k]
+    sns = sorted({r["normal_stress"] for r in rows if r["setup"] in setups})
+    out = ["| sigma_n [MPa] | " + " | ".join(setups) + " | spread of the means |",
+           "|---:|" + "---|" * (len(setups) + 1)]
+    for sn in sns:
+        cells, means = [], []
+        for s in setups:
+            v = [r["peak_shear_stress"] for r in rows if r["setup"] == s
+                 and r["normal_stress"] == sn]
+            if not v:
+                cells.append("-")
+                continue
+            se = np.std(v, ddof=1) / np.sqrt(len(v)) if len(v) > 1 else float("nan")
+            means.append(np.mean(v))
+            cells.append(f"{np.mean(v) * 1e-6:.3f} +- {se * 1e-6:.3f} ({len(v)})")
+        sp = (f"{100 * (max(means) - min(means)) / np.mean(means):.0f} %"
+              if len(means) > 1 else "-")
+        out.append(f"| {sn * 1e-6:g} | " + " | ".join(cells) + f" | {sp} |")
+    return "\n".join(out)
+
+
 if __name__ == "__main__":
-    if len(sys.argv) > 3 and sys.argv[1] == "--trend":
+    if len(sys.argv) > 3 and sys.argv[1] == "--spread":
+        # --spread SETUP,SETUP,... A.json B.json ...
+        print(spread(sys.argv[3:], sys.argv[2].split(",")))
+    elif len(sys.argv) > 3 and sys.argv[1] == "--trend":
         # --trend SETUP[,OTHER] A.json B.json ...
         names = sys.argv[2].split(",")
         print(trends(sys.argv[3:], names[0], names[1] if len(names) > 1 else None))
