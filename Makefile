@@ -20,9 +20,10 @@ $(STAMP): pyproject.toml | $(BIN)/python
 demo: $(STAMP)
 	$(BIN)/dfem demo -o $(OUT)/demo
 
-# both cores (pytest-xdist, at most two processes); the workers share numba's cache
+# both cores (pytest-xdist, at most two processes); the workers share numba's cache; the
+# fifteen slowest tests are listed at the end (where the suite's time goes)
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -n auto --maxprocesses 2
+	$(BIN)/python -m pytest -q -n auto --maxprocesses 2 --durations=15
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run.py $(BENCH_ARGS)
