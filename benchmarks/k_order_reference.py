@@ -20,7 +20,7 @@ by side (:func:`dfem.studies.sweep.run_tasks`). Writes
 
 Over many tessellations (``--settings example --seeds 1,2,...``) the table ends with the
 mean peak per k and the paired differences between neighbouring k (the same tessellation
-in both; docs/labtests.md, "The persistence order over tessellations"). ``--combine A.json
+in both; docs/setups.md, "The four-seed trends", for the recommended set-up). ``--combine A.json
 B.json ...`` prints that summary over the rows of several reports (e.g. two batches of
 seeds) without running anything.
 """

@@ -273,7 +273,7 @@ def _k_order_text(study: list[dict], n_seeds: int, check: dict) -> list[str]:
         out[-1] += (" This run used one tessellation, and a gap between two k that"
                     " is smaller than the spread between tessellations can invert on one of"
                     " them: `dfem paper --seeds N --only persistence` gives the mean over N"
-                    " (docs/labtests.md, \"The persistence order over tessellations\").")
+                    " (docs/setups.md, \"The four-seed trends\").")
     return out
 
 
