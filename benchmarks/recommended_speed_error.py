@@ -15,6 +15,7 @@ on the first seed of the first case: both must agree with the reference for it t
 
     .venv/bin/python benchmarks/recommended_speed_error.py [--seeds 1,2,3,4]
         [--cases k0.5_0.3,k0_0.3,...] [--check] [--workers 1] [--json PATH]
+        [--set KEY=VALUE ...]   (the default runs with a key changed; the reference as is)
     .venv/bin/python benchmarks/recommended_speed_error.py --markdown PATH
 
 (about 40 min on one core for the default 24 pairs.)
@@ -35,6 +36,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from _report import cli, header, save  # noqa: E402
 
+from dfem.errors import DfemInputError  # noqa: E402
 from dfem.scene import load_scene  # noqa: E402
 from dfem.studies.sweep import run_tasks, task  # noqa: E402
 
@@ -56,6 +58,9 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--cases", default=",".join(CASES))
     ap.add_argument("--check", action="store_true")
     ap.add_argument("--workers", type=int, default=1)
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a scene key of the default runs only (e.g. solver.mass_scaling=false);"
+                         " the reference keeps its own")
     ap.add_argument("--json", default=str(OUT))
     a = ap.parse_args(argv)
     cases = [c for c in a.cases.split(",") if c]
@@ -67,6 +72,16 @@ def main(argv: list[str] | None = None) -> dict:
     except ValueError:
         ap.error(f"--seeds: {a.seeds!r} is not a comma-separated list of integers")
     base = load_scene(SCENE, ["output.vtu_every=0", "solver.threads=1"])
+    default_sets = {}
+    for kv in a.set:
+        key, eq, value = kv.partition("=")
+        if not eq or not key:
+            ap.error(f"--set: {kv!r} is not KEY=VALUE")
+        try:  # a clear error naming the key now, not after the runs
+            load_scene(SCENE, [kv])
+        except DfemInputError as e:
+            ap.error(f"--set: {e}")
+        default_sets[key] = kv
     tmp = Path(tempfile.mkdtemp(prefix="dfem_rec_speed_error_"))
     keys, tasks = [], []
     for c in cases:
@@ -75,8 +90,11 @@ def main(argv: list[str] | None = None) -> dict:
             for name, extra in (("default", {}), ("reference", REFERENCE)):
                 sets = {"joints.0.persistence": k, "test.normal_stress": sn,
                         "tessellation.seed": seed, **extra}
+                scene = (load_scene(SCENE, ["output.vtu_every=0", "solver.threads=1",
+                                            *default_sets.values()])
+                         if name == "default" and default_sets else base)
                 keys.append({"case": c, "seed": seed, "run": name})
-                tasks.append(task(base, sets, tmp / f"{c}_{seed}_{name}"))
+                tasks.append(task(scene, sets, tmp / f"{c}_{seed}_{name}"))
     if a.check:
         k, sn = CASES[cases[0]]
         for name, extra in CHECKS.items():
@@ -88,7 +106,8 @@ def main(argv: list[str] | None = None) -> dict:
     rows = [{**key, **({"error": res["error"]} if "error" in res else
                        {f: res.get(f) for f in FIELDS})}
             for key, res in zip(keys, results, strict=True)]
-    report = {**header(__file__, argv), "reference": REFERENCE, "rows": rows}
+    report = {**header(__file__, argv), "reference": REFERENCE, "default_sets": a.set,
+              "rows": rows}
     save(report, a.json, markdown(report))
     return report
 
