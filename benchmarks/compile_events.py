@@ -2,13 +2,14 @@
 
     python benchmarks/compile_events.py [SCENE] [--set KEY=VALUE ...] [--cold] [--json PATH]
 
-Runs SCENE (default: the paper's direct shear scene, examples/direct_shear.toml, shortened to 0.05 mm of
-shear: the compile does not depend on the run's length) in this process with a listener on
-numba's ``numba:compile`` event, which numba fires only for a real compilation (a function
-loaded from the on-disk cache fires none). Prints one line per compiled function (its own
-time, without the functions compiled inside it, and its signature count), the total, the
-run's ``warm_up_time_s`` / ``setup_time_s``, and every dfem function with more than one
-signature. ``--cold``: a fresh, empty numba cache folder (the first run on a new machine).
+Runs SCENE (default: the paper's direct shear scene, examples/direct_shear.toml, shortened
+to 0.05 mm of shear: the compile does not depend on the run's length) in this process with a
+listener on numba's ``numba:compile`` event, which numba fires only for a real compilation
+(a function loaded from the on-disk cache fires none). Prints one line per compiled function
+(its own time, without the functions compiled inside it, and its signature count), the
+total, the run's ``warm_up_time_s`` / ``setup_time_s``, and every dfem function with more
+than one signature. ``--cold``: a fresh, empty numba cache folder (the first run on a new
+machine).
 """
 
 from __future__ import annotations
