@@ -78,7 +78,8 @@ def main(argv: list[str] | None = None) -> dict:
     if not sizes or min(sizes) <= 0:
         ap.error(f"--sizes: {a.sizes!r}: every edge length must be positive")
     tmp = Path(tempfile.mkdtemp(prefix="dfem_block_sizes_"))
-    rows = [measure(s, a.seed, tmp, RunCache()) for s in sizes]
+    cache = RunCache()
+    rows = [measure(s, a.seed, tmp, cache) for s in sizes]
     report = {**header(__file__, argv), "seed": a.seed, "rows": rows}
     save(report, a.json, markdown(report))
     return report
