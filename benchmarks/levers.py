@@ -7,7 +7,7 @@ minutes on two cores). Options: ``--setups fixed,rising`` (names of :data:`SETUP
 ``--combine A.json B.json ...`` one table of several reports side by side, ``--trend
 SETUP[,OTHER] A.json ...`` the means over seeds per k with the paired differences between
 neighbouring k (and SETUP - OTHER at k = 0), ``--spread SETUP,SETUP,... A.json ...`` the
-set-ups' means over seeds at k = 0 and their spread (the block sizes).
+set-ups' means over seeds at k = 0 and their spread, also by the first peaks (the block sizes).
 
 Every run is the paper run's persistence scene (examples/direct_shear.toml with the
 sections 6-8 properties, :data:`dfem.studies.paper.SERIES_30`) at persistence k and
@@ -232,10 +232,10 @@ def spread(paths: list[str], setups: list[str], k: float = 0.0) -> str:
     rows = [r for p in paths for r in json.loads(Path(p).read_text())["rows"]
             if "error" not in r and r["k"] == k]
     sns = sorted({r["normal_stress"] for r in rows if r["setup"] in setups})
-    out = ["| sigma_n [MPa] | " + " | ".join(setups) + " | spread of the means |",
-           "|---:|" + "---|" * (len(setups) + 1)]
+    out = ["| sigma_n [MPa] | " + " | ".join(setups) + " | spread of the means | of the"
+           " first peaks |", "|---:|" + "---|" * (len(setups) + 2)]
     for sn in sns:
-        cells, means = [], []
+        cells, means, firsts = [], [], []
         for s in setups:
             v = [r["peak_shear_stress"] for r in rows if r["setup"] == s
                  and r["normal_stress"] == sn]
@@ -244,10 +244,16 @@ def spread(paths: list[str], setups: list[str], k: float = 0.0) -> str:
                 continue
             se = np.std(v, ddof=1) / np.sqrt(len(v)) if len(v) > 1 else float("nan")
             means.append(np.mean(v))
+            # the first peak (a bridge failing) where the curve rose past it, else the peak
+            firsts.append(np.mean([r["first_peak_shear_stress"] or r["peak_shear_stress"]
+                                   for r in rows if r["setup"] == s
+                                   and r["normal_stress"] == sn]))
             cells.append(f"{np.mean(v) * 1e-6:.3f} +- {se * 1e-6:.3f} ({len(v)})")
-        sp = (f"{100 * (max(means) - min(means)) / np.mean(means):.0f} %"
-              if len(means) > 1 else "-")
-        out.append(f"| {sn * 1e-6:g} | " + " | ".join(cells) + f" | {sp} |")
+
+        def rel(m):
+            return f"{100 * (max(m) - min(m)) / np.mean(m):.0f} %" if len(m) > 1 else "-"
+        out.append(f"| {sn * 1e-6:g} | " + " | ".join(cells) + f" | {rel(means)} |"
+                   f" {rel(firsts)} |")
     return "\n".join(out)
 
 

@@ -116,8 +116,8 @@ def markdown(report: dict) -> str:
     rows = [r for r in report["rows"] if "error" not in r]
     by = {(r["case"], r["seed"], r["run"]): r for r in rows}
     out = ["| case | seeds | peak [MPa] | reference [MPa] | bias (standard error) | largest"
-           " seed | CPU / reference CPU [s] | speed-up |",
-           "|---|---:|---:|---:|---:|---:|---:|---:|"]
+           " seed | per seed | CPU / reference CPU [s] | speed-up |",
+           "|---|---:|---:|---:|---:|---:|---|---:|---:|"]
     for c in dict.fromkeys(r["case"] for r in rows):
         pairs = [(by[(c, s, "default")], by[(c, s, "reference")])
                  for s in sorted({r["seed"] for r in rows if r["case"] == c})
@@ -134,6 +134,7 @@ def markdown(report: dict) -> str:
                    f" {np.mean([d['peak_shear_stress'] for d, _ in pairs]) * 1e-6:.3f} |"
                    f" {np.mean([r['peak_shear_stress'] for _, r in pairs]) * 1e-6:.3f} |"
                    f" {100 * err.mean():+.2f} % ({100 * se:.2f}) | {100 * worst:+.2f} % |"
+                   f" {', '.join(f'{100 * e:+.1f}' for e in err)} % |"
                    f" {cd / len(pairs):.1f} / {cr / len(pairs):.1f} | {cr / cd:.1f}x |")
     checks = [r for r in rows if r["run"] in CHECKS]
     if checks:
