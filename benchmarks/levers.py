@@ -234,24 +234,24 @@ def spread(paths: list[str], setups: list[str], k: float = 0.0) -> str:
     sns = sorted({r["normal_stress"] for r in rows if r["setup"] in setups})
     out = ["| sigma_n [MPa] | " + " | ".join(setups) + " | spread of the means | of the"
            " first peaks |", "|---:|" + "---|" * (len(setups) + 2)]
+
+    def rel(m):
+        return f"{100 * (max(m) - min(m)) / np.mean(m):.0f} %" if len(m) > 1 else "-"
+
     for sn in sns:
         cells, means, firsts = [], [], []
         for s in setups:
-            v = [r["peak_shear_stress"] for r in rows if r["setup"] == s
-                 and r["normal_stress"] == sn]
-            if not v:
+            mine = [r for r in rows if r["setup"] == s and r["normal_stress"] == sn]
+            if not mine:
                 cells.append("-")
                 continue
+            v = [r["peak_shear_stress"] for r in mine]
             se = np.std(v, ddof=1) / np.sqrt(len(v)) if len(v) > 1 else float("nan")
             means.append(np.mean(v))
             # the first peak (a bridge failing) where the curve rose past it, else the peak
             firsts.append(np.mean([r["first_peak_shear_stress"] or r["peak_shear_stress"]
-                                   for r in rows if r["setup"] == s
-                                   and r["normal_stress"] == sn]))
+                                   for r in mine]))
             cells.append(f"{np.mean(v) * 1e-6:.3f} +- {se * 1e-6:.3f} ({len(v)})")
-
-        def rel(m):
-            return f"{100 * (max(m) - min(m)) / np.mean(m):.0f} %" if len(m) > 1 else "-"
         out.append(f"| {sn * 1e-6:g} | " + " | ".join(cells) + f" | {rel(means)} |"
                    f" {rel(firsts)} |")
     return "\n".join(out)

@@ -71,17 +71,12 @@ def main(argv: list[str] | None = None) -> dict:
         seeds = [int(s) for s in a.seeds.split(",") if s]
     except ValueError:
         ap.error(f"--seeds: {a.seeds!r} is not a comma-separated list of integers")
-    base = load_scene(SCENE, ["output.vtu_every=0", "solver.threads=1"])
-    default_sets = {}
-    for kv in a.set:
-        key, eq, value = kv.partition("=")
-        if not eq or not key:
-            ap.error(f"--set: {kv!r} is not KEY=VALUE")
-        try:  # a clear error naming the key now, not after the runs
-            load_scene(SCENE, [kv])
-        except DfemInputError as e:
-            ap.error(f"--set: {e}")
-        default_sets[key] = kv
+    run = ["output.vtu_every=0", "solver.threads=1"]
+    base = load_scene(SCENE, run)
+    try:  # a bad --set is a clear error naming the key, before any run
+        default = load_scene(SCENE, run + a.set)
+    except DfemInputError as e:
+        ap.error(f"--set: {e}")
     tmp = Path(tempfile.mkdtemp(prefix="dfem_rec_speed_error_"))
     keys, tasks = [], []
     for c in cases:
@@ -90,11 +85,9 @@ def main(argv: list[str] | None = None) -> dict:
             for name, extra in (("default", {}), ("reference", REFERENCE)):
                 sets = {"joints.0.persistence": k, "test.normal_stress": sn,
                         "tessellation.seed": seed, **extra}
-                scene = (load_scene(SCENE, ["output.vtu_every=0", "solver.threads=1",
-                                            *default_sets.values()])
-                         if name == "default" and default_sets else base)
                 keys.append({"case": c, "seed": seed, "run": name})
-                tasks.append(task(scene, sets, tmp / f"{c}_{seed}_{name}"))
+                tasks.append(task(default if name == "default" else base, sets,
+                                  tmp / f"{c}_{seed}_{name}"))
     if a.check:
         k, sn = CASES[cases[0]]
         for name, extra in CHECKS.items():
