@@ -36,6 +36,7 @@ from _report import cli, header, save  # noqa: E402
 from dfem.scene import load_scene  # noqa: E402
 from dfem.studies.compare import paired  # noqa: E402
 from dfem.studies.paper import SERIES_30  # noqa: E402
+from dfem.studies.runcache import RunCache  # noqa: E402
 from dfem.studies.sweep import run_tasks, task  # noqa: E402
 
 SCENE = ROOT / "examples" / "direct_shear.toml"
@@ -60,7 +61,10 @@ SETUPS = {
                     "materials.flaw.softening": "linear",
                     "materials.flaw.fracture_energy_tension": 2.0,
                     "materials.flaw.fracture_energy_shear": 20.0,
-                    "materials.flaw.cohesion": 847544.0},
+                    "materials.flaw.cohesion": 847544.0,
+                    # the example's solver: no mass scaling (docs/performance.md, "Speed
+                    # against error": with it one intact seed misses its post-peak fall)
+                    "solver.mass_scaling": False},
     # the flaws only in a band of 0.3 H about the shear plane, whole elastic blocks outside
     # (an encapsulated specimen whose damage is confined to the band)
     "band_whole": {"tessellation.band_width": 0.015, "tessellation.outer": "whole"},
@@ -96,6 +100,9 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--seeds", default="1")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--json", default=str(OUT))
+    ap.add_argument("--cache", action="store_true",
+                    help="read back and file the runs in dfem's run cache ($DFEM_RUN_CACHE):"
+                         " a run another call of this script made is not made again")
     a = ap.parse_args(argv)
     setups = [s for s in a.setups.split(",") if s]
     for s in setups:
@@ -112,7 +119,8 @@ def main(argv: list[str] | None = None) -> dict:
                             "tessellation.seed": seed}
                     keys.append({"setup": s, "k": k, "normal_stress": sn, "seed": seed})
                     tasks.append(task(base, sets, tmp / f"{s}_k{k:g}_{sn:g}_{seed}"))
-    results = run_tasks(tasks, workers=a.workers, keep_going=True)
+    results = run_tasks(tasks, workers=a.workers, keep_going=True,
+                        cache=RunCache() if a.cache else None)
     rows = []
     for key, res in zip(keys, results, strict=True):
         if "error" in res:

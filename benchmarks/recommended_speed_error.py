@@ -24,6 +24,7 @@ on the first seed of the first case: both must agree with the reference for it t
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import tempfile
 from pathlib import Path
@@ -62,6 +63,9 @@ def main(argv: list[str] | None = None) -> dict:
                     help="a scene key of the default runs only (e.g. solver.mass_scaling=false);"
                          " the reference keeps its own")
     ap.add_argument("--json", default=str(OUT))
+    ap.add_argument("--reference-from", default=None, metavar="JSON",
+                    help="read the reference runs (and checks) from an earlier report of this"
+                         " script instead of making them again (the default runs are made)")
     a = ap.parse_args(argv)
     cases = [c for c in a.cases.split(",") if c]
     for c in cases:
@@ -78,11 +82,15 @@ def main(argv: list[str] | None = None) -> dict:
     except DfemInputError as e:
         ap.error(f"--set: {e}")
     tmp = Path(tempfile.mkdtemp(prefix="dfem_rec_speed_error_"))
-    keys, tasks = [], []
+    earlier = _earlier(a.reference_from, ap)
+    keys, tasks, kept = [], [], []
     for c in cases:
         k, sn = CASES[c]
         for seed in seeds:
             for name, extra in (("default", {}), ("reference", REFERENCE)):
+                if (c, seed, name) in earlier:
+                    kept.append(earlier[(c, seed, name)])
+                    continue
                 sets = {"joints.0.persistence": k, "test.normal_stress": sn,
                         "tessellation.seed": seed, **extra}
                 keys.append({"case": c, "seed": seed, "run": name})
@@ -91,6 +99,9 @@ def main(argv: list[str] | None = None) -> dict:
     if a.check:
         k, sn = CASES[cases[0]]
         for name, extra in CHECKS.items():
+            if (cases[0], seeds[0], name) in earlier:
+                kept.append(earlier[(cases[0], seeds[0], name)])
+                continue
             sets = {"joints.0.persistence": k, "test.normal_stress": sn,
                     "tessellation.seed": seeds[0], **extra}
             keys.append({"case": cases[0], "seed": seeds[0], "run": name})
@@ -100,9 +111,24 @@ def main(argv: list[str] | None = None) -> dict:
                        {f: res.get(f) for f in FIELDS})}
             for key, res in zip(keys, results, strict=True)]
     report = {**header(__file__, argv), "reference": REFERENCE, "default_sets": a.set,
-              "rows": rows}
+              "reference_from": a.reference_from, "rows": kept + rows}
     save(report, a.json, markdown(report))
     return report
+
+
+def _earlier(path: str | None, ap) -> dict:
+    """The reference and check rows of an earlier report, by (case, seed, run); its
+    reference must be this one."""
+    if path is None:
+        return {}
+    try:
+        old = json.loads(Path(path).read_text())
+    except (OSError, ValueError) as e:
+        ap.error(f"--reference-from: {path!r} is not a report of this script ({e})")
+    if old.get("reference") != REFERENCE:
+        ap.error(f"--reference-from: {path!r} has another reference ({old.get('reference')})")
+    return {(r["case"], r["seed"], r["run"]): r for r in old["rows"]
+            if r["run"] != "default" and "error" not in r}
 
 
 def markdown(report: dict) -> str:

@@ -94,6 +94,10 @@ SETUPS = {
 #: MPa at 0.62 %), so 2 % ends the runs that never fall to 70 % of their peak (1 and 2
 #: MPa) there instead of at 10 % (a run whose peak is the cap says peak_reached false)
 ROCK_STRAIN_CAP = {"recommended": 0.02, "brittle_eq7": 0.02, "linear10_eq7": 0.02}
+#: keys of the box runs only: the recommended direct shear scene's solver
+#: (examples/direct_shear_recommended.toml: no mass scaling; the UCS and biaxial examples
+#: keep theirs)
+BOX_ONLY = {"recommended": {"solver.mass_scaling": False}}
 
 
 def _sets(d: dict) -> list[str]:
@@ -118,7 +122,8 @@ def measure(name: str, workers: int, tmp: Path, cache, seeds: int = 1) -> dict:
                             progress=False, cache=cache)
     t2 = time.perf_counter()
     box = envelope(load_scene(ROOT / "examples" / "direct_shear_trigon.toml",
-                              _sets({**keys, "joints.0.persistence": 0.0})),
+                              _sets({**keys, **BOX_ONLY.get(name, {}),
+                                     "joints.0.persistence": 0.0})),
                    NORMAL, tmp / f"{name}_box", seeds=seeds, workers=workers, progress=False,
                    cache=cache)
     steps = {"calibration": t1 - t0, "rock": t2 - t1, "box": time.perf_counter() - t2}

@@ -188,6 +188,9 @@ def _add_paper(sub) -> None:
                     help="a finished `dfem paper` run drawn beside this one on every figure")
     pp.add_argument("--names", default=None, metavar="THIS,OTHER",
                     help="legend names of this run and the --against run")
+    pp.add_argument("--report-only", action="store_true",
+                    help="run nothing: redraw OUT's report and figures from its results.json"
+                    " (e.g. beside an --against run that finished after it)")
     pp.add_argument(
         "--only",
         default=None,
@@ -388,14 +391,18 @@ def _calibrate(args) -> int:
 
 
 def _paper(args) -> int:
-    from dfem.studies.paper import run_paper
+    from dfem.studies.paper import rereport, run_paper
 
+    names = tuple(args.names.split(",")) if args.names else ("this run", "against")
+    if args.report_only:
+        rereport(args.out, against=args.against, names=names)
+        print(f"report redrawn from {args.out}/results.json -> {args.out}/report.md")
+        return 0
     only = args.only.split(",") if args.only else None
     r = run_paper(args.out, quick=args.quick, workers=args.workers, only=only,
                   normal_loading=args.normal_loading, seeds=args.seeds, reuse=args.reuse,
                   sets=args.set, against=args.against,
-                  names=tuple(args.names.split(",")) if args.names else ("this run", "against"),
-                  cache=from_cli(args.no_cache))
+                  names=names, cache=from_cli(args.no_cache))
     print(f"{len(r['studies'])} studies in {r['wall_time_s']:.0f} s -> {args.out}/report.md")
     if r["run_cache"] is not None:
         from dfem.studies.runcache import report_text

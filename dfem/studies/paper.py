@@ -41,6 +41,7 @@ from pathlib import Path
 
 import numpy as np
 
+import dfem
 from dfem.errors import DfemInputError
 from dfem.labtests.direct_shear import max_shear_displacement
 from dfem.scene import scene_from_dict
@@ -117,7 +118,7 @@ def run_paper(
     base = _base(quick)
     stresses = QUICK_STRESSES if quick else FULL_STRESSES
     results: dict = {"quick": quick,
-                     "settings": {**settings(), "normal_loading": normal_loading,
+                     "settings": {**settings(user), "normal_loading": normal_loading,
                                   "seeds": seeds, "sets": user},
                      "studies": {}}
     t_all = time.perf_counter()
@@ -263,12 +264,42 @@ def _finish(results: dict, out: Path, t_all: float, other: dict | None = None,
         results["ucs_runs"] = len(cal["evaluations"])
         results["ucs_runs_cached"] = int(cal.get("runs_cached", 0))
     results["checks"] = checks(results)
+    _set_against(results, other, against, names)
+    figures(results, out, other, names)
+    return write_outputs(results, out)
+
+
+def _set_against(results: dict, other: dict | None, against, names) -> None:
+    """Record the ``--against`` run (its folder, names, set-up and checks) in ``results``."""
+    results.pop("against", None)
     if other is not None:
         results["against"] = {"folder": str(against), "names": list(names),
                               "sets": other.get("settings", {}).get("sets", []),
                               "checks": other.get("checks", {})}
+
+
+def rereport(outdir: str | Path, *, against: str | Path | None = None,
+             names: tuple[str, str] = ("this run", "against")) -> dict:
+    """Redraw the report and figures of the finished ``dfem paper`` run in ``outdir`` from
+    its results.json, with no run made: to draw it beside another run (``against``) that
+    finished after it. The report keeps the version and commit its runs were made with,
+    so it must be redrawn by that version of dfem."""
+    out = Path(outdir)
+    path = out / "results.json"
+    if not path.is_file():
+        raise DfemInputError("--out", str(outdir),
+                             "a folder holding a finished `dfem paper` run's results.json")
+    results = json.loads(path.read_text())
+    made = results.get("dfem_version")
+    if made != dfem.__version__:
+        raise DfemInputError("--out", str(outdir),
+                             f"a run made with this dfem ({dfem.__version__}); it was made"
+                             f" with {made}: run `dfem paper` again")
+    other = _against(against, names)
+    results["checks"] = checks(results)
+    _set_against(results, other, against, names)
     figures(results, out, other, names)
-    return write_outputs(results, out)
+    return write_outputs(results, out, commit=results.get("commit"))
 
 
 def _against(against, names) -> dict | None:

@@ -67,11 +67,14 @@ SERIES_30 = [  # section 6-8 properties: flaws and joints at 30 degrees, flaw T 
 DS_STUDIES = ("open_joints", "closed_joints", "persistence", "tensile_strength", "block_size")
 
 
-def settings() -> dict:
-    """The example scenes' numerical settings that the studies run with (recorded in
-    results.json when the run starts, so the report states what ran, not what the example
-    scenes say when the report is written)."""
-    ds, ucs = _ds([]), _ucs_scene([])
+def settings(sets: list[str] | None = None) -> dict:
+    """The example scenes' numerical settings that the studies run with, after the user's
+    ``sets`` (``dfem paper --set``; keys under ``test.`` reach the direct shear scene only),
+    recorded in results.json when the run starts, so the report states what ran, not what
+    the example scenes say when the report is written."""
+    sets = list(sets or [])
+    ds = _ds(sets)
+    ucs = _ucs_scene([x for x in sets if not x.strip().startswith("test.")])
     return {
         "direct_shear_zone_size": ds.mesh.zone_size,
         "direct_shear_velocity": ds.test.shear_velocity,
