@@ -2,6 +2,9 @@
 
 import json
 
+import pytest
+
+from dfem.errors import DfemInputError
 from dfem.studies.paper import run_paper
 
 
@@ -90,9 +93,6 @@ def test_paper_quick_seeds(tmp_path):
 
 def test_paper_seeds_input_error(tmp_path):
     """A bad seed count is an input error naming the option, before anything is written."""
-    import pytest
-
-    from dfem.errors import DfemInputError
 
     out = tmp_path / "out"
     with pytest.raises(DfemInputError, match="--seeds"):
@@ -143,3 +143,35 @@ def test_paper_quick_sets_a_set_up(tmp_path, monkeypatch):
     # the UCS calibration got the rock's set, not the direct shear's test key
     (ucs,) = seen
     assert ucs.rock.poisson_ratio == 0.25 and ucs.test.kind == "ucs"
+
+
+def test_paper_report_only_redraws_without_running(tmp_path, capsys):
+    """--report-only redraws a finished run's report beside an --against run and runs
+    nothing: the run folders stay as they were and the report keeps the commit its runs
+    were made at; the settings recorded are those after --set."""
+    from dfem.cli import main
+    from dfem.studies.paper import rereport
+
+    out = tmp_path / "run"
+    r = run_paper(out, quick=True, workers=2, progress=False, only=["closed_joints"],
+                  sets=["solver.mass_scaling=false"])
+    assert r["settings"]["mass_scaling"] is False  # what ran, not the example's true
+    stamped = json.loads((out / "results.json").read_text())
+    stamped["commit"] = "abc1234"  # planted: a redraw must keep it, not stamp its own
+    (out / "results.json").write_text(json.dumps(stamped))
+    runs = {p: p.stat().st_mtime_ns for p in out.rglob("result.json")}
+    assert runs
+    again = rereport(out, against=out, names=("this", "that"))
+    assert again["against"]["names"] == ["this", "that"]
+    assert "Made with dfem" in (out / "report.md").read_text()
+    assert "at commit abc1234." in (out / "report.md").read_text()
+    assert {p: p.stat().st_mtime_ns for p in out.rglob("result.json")} == runs
+    # a run made by another dfem version is not relabelled with this one
+    stamped["dfem_version"] = "0.0.1"
+    (out / "results.json").write_text(json.dumps(stamped))
+    with pytest.raises(DfemInputError) as e:
+        rereport(out)
+    assert "--out" in str(e.value) and "0.0.1" in str(e.value)
+    # a folder without a run: a clear error from the command line, no traceback
+    assert main(["paper", "-o", str(tmp_path / "none"), "--report-only"]) == 2
+    assert "results.json" in capsys.readouterr().err
