@@ -62,8 +62,8 @@ def test_recommended_peak_follows_the_strengths(extra):
     """The peak is the rock's strength: with every strength and stiffness doubled it
     doubles within 2 % (the scene is then the same one in other units but for the
     velocity and the density, kept: only the loading rate differs); with the strengths
-    doubled and the stiffnesses kept within 5 % (the fidelity bounds). Measured: 1.967 /
-    2.0014 and 1.975 / 2.0016 on the two specimens. With softening bonds the fracture
+    doubled and the stiffnesses kept within 5 % (the fidelity bounds). Measured: 2.018 /
+    2.0006 and 2.015 / 2.0003 on the two specimens. With softening bonds the fracture
     energies are part of the strength: with the strengths doubled but G kept, the bonds
     are relatively twice as brittle and the 100 x 50 mm specimen gives 1.849."""
     base = run_scene(_intact(extra, 1, 1), None)
