@@ -12,7 +12,8 @@ on 7 mm blocks):
 
 1. ``dfem calibrate examples/ucs.toml --target-ucs 4.1e6`` with those keys;
 2. ``dfem envelope examples/direct_shear_trigon.toml`` at the five normal stresses, with
-   the calibrated cohesion, the sections 6-8 flaws (30 deg, T = 1.0 MPa) and persistence 0.
+   the calibrated cohesion, the sections 6-8 flaws (30 deg, T = 1.0 MPa), persistence 0 and
+   the recommended example's solver (no mass scaling, ``table1_softening.BOX_ONLY``).
 
 It prints the peaks and their spread (max - min) / mean at each normal stress.
 """
@@ -30,6 +31,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from _report import cli, header, save  # noqa: E402
 from table1_softening import (  # noqa: E402
+    BOX_ONLY,
     NORMAL,
     RUN,
     SECTIONS_6_8,
@@ -52,7 +54,7 @@ def measure(size: float, seed: int, tmp: Path, cache) -> dict:
     cal = calibrate(load_scene(ROOT / "examples" / "ucs.toml", _sets(keys)), TARGET_UCS,
                     tmp / f"cal_{size}", workers=1, progress=False, cache=cache)
     keys = {**keys, "materials.flaw.cohesion": cal["value"], **SECTIONS_6_8,
-            "joints.0.persistence": 0.0}
+            **BOX_ONLY["recommended"], "joints.0.persistence": 0.0}
     box = envelope(load_scene(ROOT / "examples" / "direct_shear_trigon.toml", _sets(keys)),
                    NORMAL, tmp / f"box_{size}", workers=1, progress=False, cache=cache)
     rows = sorted(box["rows"], key=lambda r: float(r["normal_stress"]))
