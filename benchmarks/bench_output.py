@@ -1,6 +1,6 @@
 """Cost of the VTU/PVD frames against the solver, on the paper's direct shear specimen.
 
-100 mm x 50 mm, 7 mm Voronoi blocks, 2.5 mm zones (examples/direct_shear.toml), built by
+100 mm x 50 mm, 7 mm Voronoi blocks, the example's zones (examples/direct_shear.toml), built by
 the direct shear template. Measures 2000 solver steps (the default ``output.vtu_every``)
 after a JIT warm-up, then one frame (zones + contacts VTU + run.pvd rewrite), best of 5,
 and the end-of-run pictures once. Writes benchmarks/results/output.json.
@@ -51,7 +51,8 @@ def main() -> dict:
         t_pics = time.perf_counter() - t0
     frame = min(frames)
     out = {
-        "specimen": "examples/direct_shear.toml (100 x 50 mm, 7 mm blocks, 2.5 mm zones)",
+        "specimen": f"examples/direct_shear.toml (100 x 50 mm, 7 mm blocks,"
+                    f" {scene.mesh.zone_size * 1e3:g} mm zones)",
         "zones": int(lab.model.zone_count), "nodes": int(lab.model.node_count),
         "blocks": int(lab.model.block_count), "contacts": int(lab.contacts.count),
         "threads": int(numba.get_num_threads()), "vtu_every": every,
