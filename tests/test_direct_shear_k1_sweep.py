@@ -125,12 +125,23 @@ def test_table1_specimen_overshoot_is_gone():
     assert r["peak"] >= 0.97
 
 
+#: the k = 1 mechanism tests below run the recommended scene with mass scaling, which the
+#: example no longer uses: the failures they guard (a lost contact's sides unloaded, 1.0505;
+#: a node clamped on a sharp tip, 1.0239; the servo at gain 0.2, 1.0208) were measured with
+#: it, so with it each test is known to fail when its fix is undone. Without it the same
+#: runs read 0.9999, 1.0028, 1.0043 and 1.0005 at 3.5x the CPU (measured in one process);
+#: the example as users run it is measured at k = 1 in docs/setups.md
+MASS_SCALED = ["solver.mass_scaling=true"]
+
+
 def _recommended_k1(sn, *extra):
     """The recommended set-up (Trigon, Eq. 7 flaws, softening) with a persistent 30 degree
     joint on a 60 x 30 mm specimen, sheared past the broad phase's rebuild at half the
-    skin (about 0.9 mm): the largest row past 0.1 mm over sigma_n tan 30."""
+    skin (about 0.9 mm): the largest row past 0.1 mm over sigma_n tan 30. With mass
+    scaling (MASS_SCALED), as the failures these tests guard were measured."""
     scene = load_scene(ROOT / "examples" / "direct_shear_recommended.toml", [
-        "joints.0.persistence=1.0", f"test.normal_stress={sn}", "output.vtu_every=0",
+        *MASS_SCALED, "joints.0.persistence=1.0", f"test.normal_stress={sn}",
+        "output.vtu_every=0",
         "solver.threads=1", "test.max_shear_displacement=1.1e-3", "specimen.width=0.06",
         "specimen.height=0.03", "joints.0.y=0.015", "output.history_every=50", *extra])
     lab = build_test(scene)
@@ -144,8 +155,8 @@ def test_sides_of_a_lost_contact_stay_loaded(sn):
     """When a node slides off the corner of the block it rested on, the sides its contact
     carried pass to its contact on the next block at once (the broad phase's hand-over),
     so no part of the joint stands unloaded until a later rebuild returns it: measured
-    0.9999 and 1.0028 sigma_n tan 30 at 0.3 and 1.5 MPa (1.0000 and 1.0040 with mass
-    scaling), where the contact that kept its sides read 1.0505 at 0.91 mm (0.3 MPa). A
+    1.0000 and 1.0040 sigma_n tan 30 at 0.3 and 1.5 MPa, where the contact that kept its
+    sides read 1.0505 at 0.91 mm (0.3 MPa). A
     touching contact that gains a side no touching contact carried keeps its force (the
     default solver.contact_gain = "gradual"): about 20 junction nodes gain such sides at
     once near 0.92 mm. 2 %: the k = 1 bound of the fidelity acceptance."""
@@ -157,9 +168,10 @@ def test_sides_of_a_lost_contact_stay_loaded(sn):
 def _paper_specimen_k1(sn, dmax, every):
     """The paper's 100 x 50 mm specimen, recommended set-up, sections 6-8 flaws (30 deg,
     T = 1.0 MPa), a persistent 30 degree joint at ``sn``, sheared to ``dmax``, a history
-    row every ``every`` steps: the built test (its rows) and its result."""
+    row every ``every`` steps, with mass scaling (MASS_SCALED): the built test (its rows)
+    and its result."""
     scene = load_scene(ROOT / "examples" / "direct_shear_recommended.toml", [
-        "joints.0.persistence=1.0", f"test.normal_stress={sn}", "output.vtu_every=0",
+        *MASS_SCALED, "joints.0.persistence=1.0", f"test.normal_stress={sn}", "output.vtu_every=0",
         "solver.threads=1", f"test.max_shear_displacement={dmax}",
         "materials.flaw.friction_angle=30.0", "materials.flaw.tensile_strength=1.0e6",
         f"output.history_every={every}"])
@@ -175,7 +187,7 @@ def test_a_node_past_a_sharp_tip_does_not_hold_the_joint():
     (benchmarks/k1_rebuilds.py --normal-stress 1.5e6 --window 1.59e-3,1.70e-3). Past a
     convex corner the point is outside the block once it is outside the other flank's line
     by more than the corner's rounding (kernels.contact_track.corner_gap). Measured
-    1.0043 (1.0007 with mass scaling). 2 %: the k = 1 bound of the fidelity acceptance."""
+    1.0007. 2 %: the k = 1 bound of the fidelity acceptance."""
     lab, _ = _paper_specimen_k1(1.5e6, 1.75e-3, 50)
     f = 1.5e6 * math.tan(math.radians(30.0))
     r = max(r["shear_stress"] for r in lab.rows if r["shear_displacement"] > 1e-4) / f
@@ -210,8 +222,7 @@ def test_the_platen_holds_the_normal_stress_through_slip_onset():
     joint's springs; with the servo gain factor 0.2 the platen's normal stress swung
     -1.8 / +2.8 % about its target and the shear stress followed it to 1.0208 sigma_n tan 30
     at 0.06 mm (the paper run's +2.0 %). With the direct shear's gain factor 0.5
-    (labtests.direct_shear.NORMAL_SERVO_GAIN): swing -0.14 / +0.15 %, peak 1.0005 (with mass
-    scaling -0.3 / +0.6 %, 1.0021). The peak
+    (labtests.direct_shear.NORMAL_SERVO_GAIN): swing -0.3 / +0.6 %, peak 1.0021. The peak
     is read against the *target* normal stress, as the paper report reads it. Sheared to
     0.15 mm, past slip onset (0.05-0.09 mm): the same figures as to 0.4 mm, at either gain."""
     lab, res = _paper_specimen_k1(0.9e6, 0.15e-3, 20)
@@ -221,6 +232,5 @@ def test_the_platen_holds_the_normal_stress_through_slip_onset():
           f"{sn.max() / 0.9e6:.4f} of the target")
     # 2 %: the k = 1 bound of the fidelity acceptance (gain 0.2: 1.0208)
     assert peak <= 1.02
-    # 1.5 %: half way between the swing at gain 0.5 (0.6 %) and at 0.2 (2.8 %), both measured
-    # with mass scaling (without it, at 0.5: 0.15 %)
+    # 1.5 %: half way between the swing measured at gain 0.5 (0.6 %) and at 0.2 (2.8 %)
     assert np.abs(sn / 0.9e6 - 1.0).max() <= 0.015

@@ -71,9 +71,9 @@ MAX_SHEAR_FRACTION = 0.10
 #: half on the joint's far softer springs, and at a persistent joint's slip onset that half
 #: bounces on them. At 0.2 the normal stress swung -1.8 / +2.8 % about its target and the
 #: shear stress followed (the paper's persistence specimen, recommended set-up, k = 1, 0.9
-#: MPa: 1.0208 sigma_n tan 30); at 0.5 the swing is -0.3 / +0.6 % and the peak 1.0021
-#: (-0.14 / +0.15 %, 1.0005 without mass scaling: tests/test_direct_shear_k1_sweep.py,
-#: "platen_holds"), 0.9994-1.0123 in the recommended paper run at
+#: MPa, mass-scaled: 1.0208 sigma_n tan 30); at 0.5 the swing is -0.3 / +0.6 % and the peak
+#: 1.0021 (tests/test_direct_shear_k1_sweep.py, "platen_holds"; -0.14 / +0.15 % and 1.0005
+#: without mass scaling), 0.9994-1.0123 in the recommended paper run at
 #: 0.3-2.4 MPa (docs/setups.md); the PI's integral time follows the factor (8 / a steps,
 #: docs/theory.md, "Servo")
 NORMAL_SERVO_GAIN = 0.5
