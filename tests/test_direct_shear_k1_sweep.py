@@ -127,10 +127,10 @@ def test_table1_specimen_overshoot_is_gone():
 
 #: the k = 1 mechanism tests below run the recommended scene with mass scaling, which the
 #: example no longer uses: the failures they guard (a lost contact's sides unloaded, 1.0505;
-#: a node clamped on a sharp tip, 1.0239; the servo at gain 0.2, 1.0208) were measured with
-#: it, so with it each test is known to fail when its fix is undone. Without it the same
-#: runs read 0.9999, 1.0028, 1.0043 and 1.0005 at 3.5x the CPU (measured in one process);
-#: the example as users run it is measured at k = 1 in docs/setups.md
+#: a node clamped on a sharp tip, 1.0239; the servo at gain 0.2, 1.0208) were read with it,
+#: before their fixes. The same runs with solver.mass_scaling=false read 0.9999, 1.0028,
+#: 1.0043 and 1.0005 at 3.5x the CPU (in one process); the example as users run it is
+#: measured at k = 1 in docs/setups.md
 MASS_SCALED = ["solver.mass_scaling=true"]
 
 
@@ -156,10 +156,10 @@ def test_sides_of_a_lost_contact_stay_loaded(sn):
     carried pass to its contact on the next block at once (the broad phase's hand-over),
     so no part of the joint stands unloaded until a later rebuild returns it: measured
     1.0000 and 1.0040 sigma_n tan 30 at 0.3 and 1.5 MPa, where the contact that kept its
-    sides read 1.0505 at 0.91 mm (0.3 MPa). A
-    touching contact that gains a side no touching contact carried keeps its force (the
-    default solver.contact_gain = "gradual"): about 20 junction nodes gain such sides at
-    once near 0.92 mm. 2 %: the k = 1 bound of the fidelity acceptance."""
+    sides read 1.0505 at 0.91 mm (0.3 MPa). A touching contact that gains a side no
+    touching contact carried keeps its force (the default solver.contact_gain = "gradual"):
+    about 20 junction nodes gain such sides at once near 0.92 mm. 2 %: the k = 1 bound of
+    the fidelity acceptance."""
     r = _recommended_k1(sn)
     print(f"gradual gain, {sn / 1e6:g} MPa: {r:.4f}")
     assert r <= 1.02

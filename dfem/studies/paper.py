@@ -59,6 +59,7 @@ from dfem.studies.paper_scenes import (  # noqa: F401 (PAPER: paper.PAPER, as be
     _ds,
     _ucs_scene,
     settings,
+    ucs_sets,
 )
 
 
@@ -112,7 +113,7 @@ def run_paper(
     _check_only(only)
     other = _against(against, names)
     user = list(sets or [])
-    user_ucs = [x for x in user if not x.strip().startswith("test.")]
+    user_ucs = ucs_sets(user)
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
     base = _base(quick)

@@ -67,6 +67,12 @@ SERIES_30 = [  # section 6-8 properties: flaws and joints at 30 degrees, flaw T 
 DS_STUDIES = ("open_joints", "closed_joints", "persistence", "tensile_strength", "block_size")
 
 
+def ucs_sets(sets: list[str]) -> list[str]:
+    """The user's ``dfem paper --set`` keys that reach the UCS calibration: all but those
+    under ``test.``, which belong to the direct shear scenes."""
+    return [x for x in sets if not x.strip().startswith("test.")]
+
+
 def settings(sets: list[str] | None = None) -> dict:
     """The example scenes' numerical settings that the studies run with, after the user's
     ``sets`` (``dfem paper --set``; keys under ``test.`` reach the direct shear scene only),
@@ -74,7 +80,7 @@ def settings(sets: list[str] | None = None) -> dict:
     the example scenes say when the report is written."""
     sets = list(sets or [])
     ds = _ds(sets)
-    ucs = _ucs_scene([x for x in sets if not x.strip().startswith("test.")])
+    ucs = _ucs_scene(ucs_sets(sets))
     return {
         "direct_shear_zone_size": ds.mesh.zone_size,
         "direct_shear_velocity": ds.test.shear_velocity,
