@@ -5,11 +5,20 @@ from __future__ import annotations
 import numpy as np
 
 from dfem.geometry.tessellation import JOINT
+from dfem.mechanics.kernels.contacts import contact_step_in
 from dfem.mechanics.materials import ElasticMaterial
 from dfem.meshing.blockmesh import BlockMesh
 from dfem.meshing.zoning import split_blocks
 
 ROCK = ElasticMaterial(young_modulus=4.5e9, poisson_ratio=0.2, density=1200.0)
+
+
+def serial_contact_step(node_x, node_v, node_fc, contacts):
+    """One contact step through the serial run's entry (``parallel=None``), the one every
+    serial run takes and ``dfem compile`` caches: calling ``contact_step`` from Python
+    would compile its parallel loop as well (about 50 s on a cold cache), which the tests
+    of the parallel loop (test_contact_kernels.py) do on purpose."""
+    contact_step_in(node_x, node_v, node_fc, contacts, None)
 
 
 def structured(width, height, nx, ny, x0=0.0, y0=0.0):

@@ -10,11 +10,12 @@ the continuous value at every n (docs/theory.md 10.2)."""
 import numpy as np
 import pytest
 from contact_fixtures import ROCK, stacked, structured
+from contact_fixtures import serial_contact_step as contact_step
 
 from dfem.errors import DfemInputError
 from dfem.mechanics.builder import ModelBuilder
 from dfem.mechanics.contact import ContactLaw, Contacts
-from dfem.mechanics.kernels.contacts import P_CONS, contact_step
+from dfem.mechanics.kernels.contacts import P_CONS
 from dfem.meshing.zoning import split_blocks
 
 KN, KS = 2.0e12, 1.0e12  # Pa/m

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 from contact_fixtures import ROCK, stacked
+from contact_fixtures import serial_contact_step as contact_step
 
 from dfem.mechanics.builder import ModelBuilder
 from dfem.mechanics.contact import ContactLaw, Contacts
-from dfem.mechanics.kernels.contacts import contact_step
 from dfem.mechanics.kernels.zones import zone_forces_scatter
 from dfem.mechanics.loading import segment_forces
 

@@ -82,7 +82,8 @@ def test_sigkill_then_resume_gives_the_uninterrupted_run(tmp_path, loading, inte
 
 @pytest.mark.parametrize("approach,soft", [(None, False), (0.4, False), (0.4, True)])
 def test_ucs_resume_api_and_checkpoint_is_plain_data(tmp_path, approach, soft):
-    """In process: a UCS run resumed from its second-to-last checkpoint repeats the rows;
+    """In process: a UCS run resumed from a kept checkpoint (the second-to-last; with
+    softening flaws the first kept one holding a softening bond) repeats the rows;
     with an approach stage (0.4 m/s, then 0.2) too, whose state is in the checkpoint; and
     with softening flaws, whose damage history is in the contact buffers."""
     from dfem.io.checkpoint import list_checkpoints, load_checkpoint
@@ -97,25 +98,33 @@ def test_ucs_resume_api_and_checkpoint_is_plain_data(tmp_path, approach, soft):
                  "materials.flaw.fracture_energy_shear=75"]
     scene = load_scene(EX / "ucs.toml", sets)
     a = tmp_path / "a"
-    ra = run_test(build_test(scene), a, pictures=False, checkpoint_every=1000)
+    # softening flaws: a checkpoint every 500 steps, so that the two kept ones lie in the
+    # last 1,000 steps, where bonds are still softening (at 1,000 the earlier of the two fell
+    # on a moment with every bond intact or broken on one CPU and not on another)
+    ra = run_test(build_test(scene), a, pictures=False, checkpoint_every=500 if soft else 1000)
     cks = list_checkpoints(a)
     assert 1 <= len(cks) <= 2
+    ck = cks[0]
+    if soft:  # bonds softening at the checkpoint resumed: the resume must carry D on
+        from dfem.mechanics.kernels.contacts import CS_D
+
+        def softening(path):
+            arrays = load_checkpoint(path)[1]
+            d = arrays["contacts_cs"][: int(arrays["contacts_ctr"][0]), CS_D]
+            return ((d > 0) & (d < 1)).any()
+
+        ck = next((c for c in cks if softening(c)), None)
+        assert ck is not None, "no kept checkpoint holds a softening bond"
     b = tmp_path / "b"
     b.mkdir()
     shutil.copy(a / "history.csv", b / "history.csv")
     (b / "checkpoints").mkdir()
-    shutil.copy(cks[0], b / "checkpoints" / cks[0].name)
+    shutil.copy(ck, b / "checkpoints" / ck.name)
     # no pickle anywhere: every member loads with allow_pickle=False and is numeric
-    with np.load(cks[0], allow_pickle=False) as z:
+    with np.load(ck, allow_pickle=False) as z:
         assert all(z[k].dtype != object for k in z.files)
         head = json.loads(bytes(z["header"]).decode())
     assert head["format"] == "dfem-checkpoint" and head["step"] > 0
-    header, arrays = load_checkpoint(cks[0])
-    if soft:  # bonds softening at the checkpoint: the resume must carry D on
-        from dfem.mechanics.kernels.contacts import CS_D
-
-        d = arrays["contacts_cs"][: int(arrays["contacts_ctr"][0]), CS_D]
-        assert ((d > 0) & (d < 1)).any()
     rb = run_test(build_test(scene), b, pictures=False, resume=True)
     for k in ("ucs", "young_modulus", "cycles", "energy_balance_error", "approach_end_strain"):
         assert ra[k] == rb[k] or (np.isnan(ra[k]) and np.isnan(rb[k])), k

@@ -416,15 +416,13 @@ def _incline(kind, edge=0.010, zone=0.025):
 # undamped body chatters on its base (about 5 base contacts touch at a time) and a contact
 # loaded by an impact sticks until its shear spring catches up: +0.84 to +1.72 % over
 # settling runs of 10,000 to 40,000 steps (benchmarks/trigon_incline.py --case 3 --settle N),
-# so that case passed or failed 1 % by its settle length; 10 mm zones: +0.11 to +0.25 %
+# so that case passed or failed 1 % by its settle length; 10 mm zones: +0.11 to +0.25 %.
+# 20 mm triangles of one zone each are no test: -0.90 to +4.02 % by the machine's rounding
+# and the settle length (docs/verification.md, "Not met")
 @pytest.mark.parametrize("kind,edge,zone", [
     ("voronoi", 0.010, 0.025),
     ("trigon", 0.010, 0.010),
-    pytest.param("trigon", 0.020, 0.025, marks=pytest.mark.xfail(strict=True, reason=(
-        "measured +4.0 % too fast on 20 mm triangles of one zone each (35 blocks; "
-        "benchmarks/trigon_incline.py): the chattering base slides at less than its "
-        "friction, Ft/Fn 0.564 against tan 30 = 0.577 (docs/verification.md)"))),
-], ids=["voronoi", "trigon", "trigon_20mm"])
+], ids=["voronoi", "trigon"])
 def test_bonded_body_slides_down_an_incline(kind, edge, zone):
     """40 deg, friction 30 deg on the base, undamped after settling the normal load: the
     centre of mass accelerates at g (sin 40 - cos 40 tan 30) whatever the body's inner
