@@ -66,7 +66,8 @@ def main() -> dict:
     (HERE / "results" / "output.json").write_text(json.dumps(out, indent=2) + "\n")
     print(f"{out['zones']} zones, {out['contacts']} contacts: {every} steps "
           f"{t_steps:.3f} s, one frame {frame * 1e3:.1f} ms -> ratio "
-          f"{100 * out['frame_over_steps_ratio']:.2f} % (target < 10 %); pictures "
+          f"{100 * out['frame_over_steps_ratio']:.2f} % if written at once (dfem run writes"
+          f" them on a writer thread: benchmarks/vtu_thread.py); pictures "
           f"{t_pics:.1f} s")
     return out
 
