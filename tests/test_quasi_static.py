@@ -8,8 +8,8 @@ loading") by `python benchmarks/quasi_static.py`.
 
 The UCS runs at full size (`test_ucs_at_full_size...` below): its coarse versions are no
 proxy. Halving the example's 0.005 m/s (after its 0.02 m/s approach stage) changed the
-UCS by 0.17-0.50 % on Voronoi seeds 1 and 3-8 with the example's 2 mm zones (0.50 % on seed
-1, the example's), and by 7.45 % on seed 2, whose UCS is reproducible at no setting, the
+UCS by 0.14-1.04 % on Voronoi seeds 1 and 3-8 with the example's 2 mm zones (1.04 % on seed
+1, the example's), and by 3.86 % on seed 2, whose UCS is reproducible at no setting, the
 1.6 mm reference's included (`benchmarks/quasi_static.py --only ucs`, docs/performance.md,
 "Speed against error"); with the former 2.5 mm zones 0.11-1.60 % on seeds
 1-4; halving the former 0.01 m/s changed it by up to 8.9 % (seed 2). With 10 mm blocks
