@@ -77,6 +77,11 @@ SETUPS = {
                          "test.shear_box": "rising"},
 }
 
+# the recommended set-up with the joints as stiff as the flaws (Eq. 7), as the paper's
+# section 6 gives them: "the normal and shear stiffness of the joints were the same as the
+# flaws"; the recommended scene's joints keep Table 1's 40 / 20 GPa/m, 70-100x softer
+SETUPS["recommended_jk"] = {**SETUPS["recommended"], "materials.joint.normal_stiffness": "auto",
+                            "materials.joint.shear_stiffness": "auto"}
 # the recommended set-up with the flaws' tensile strength halved (the section 7 pair)
 SETUPS["recommended_T05"] = {**SETUPS["recommended"], "materials.flaw.tensile_strength": 0.5e6}
 # the recommended set-up on 5, 9 and 11 mm blocks (7 mm: "recommended"), the zones scaled
