@@ -16,8 +16,8 @@ UCS by 0.14-1.04 % on Voronoi seeds 1 and 3-8 with the example's 2 mm zones (1.0
 halving changed it by 4.5 % and with the 7 mm blocks in 4 mm zones by 15 %, where the two
 velocities broke the specimen along different paths (a brittle specimen's peak is
 path-dependent). The full-size pair, two runs side by side, each stopped once a lasting
-10 % fall confirms its peak, is the suite's longest test (56 s in
-`pytest tests/test_quasi_static.py`, against 77 s run on to the 70 % stop).
+10 % fall confirms its peak, is the suite's longest test (75 s alone in
+`pytest tests/test_quasi_static.py -k full_size`, 97-104 s in `make test` beside the other worker).
 """
 
 from pathlib import Path
