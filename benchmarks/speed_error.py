@@ -25,9 +25,12 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from dfem.errors import DfemInputError  # noqa: E402
 from dfem.scene import load_scene  # noqa: E402
 from dfem.studies.sweep import run_tasks, task  # noqa: E402
 
+#: the cache's entry that records the ``--set`` keys its runs were made with
+SETS_KEY = "_sets"
 RESULTS = ROOT / "benchmarks" / "results" / "speed_error.json"
 TABLES = ROOT / "benchmarks" / "results" / "speed_error.md"
 FIGURE = ROOT / "docs" / "figures" / "speed_error.png"
@@ -151,12 +154,19 @@ def candidate_sets(zone: float, velocity: float, damping: float | None = None,
     return over
 
 
+#: ``--set KEY=VALUE`` scene keys applied to every direct shear run, default and
+#: reference alike (e.g. ``test.max_shear_displacement=2e-3``: every run read at 2 mm, as
+#: the cache's entries of dfem 0.1.0 were, instead of to its confirmed peak)
+DS_SETS: list[str] = []
+
+
 def base_scene(case: str):
     if case == "ucs":
         return load_scene(ROOT / "examples" / "ucs.toml", ["output.vtu_every=0"])
     k, sn = DS_CASES[case]
     return load_scene(ROOT / "examples" / "direct_shear.toml", [
-        "output.vtu_every=0", f"joints.0.persistence={k}", f"test.normal_stress={sn}"])
+        "output.vtu_every=0", f"joints.0.persistence={k}", f"test.normal_stress={sn}",
+        *DS_SETS])
 
 
 def peak_key(case: str) -> str:
@@ -265,9 +275,22 @@ def main(argv=None) -> int:
                          " the 0.01 m/s reference (REF)")
     ap.add_argument("--no-reference", action="store_true",
                     help="do not run the 0.01 m/s reference (REF) where it is not cached")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a scene key of every direct shear run (default and reference); "
+                         "the cache records them and refuses to mix runs of other keys")
     a = ap.parse_args(argv)
     results, tables_md = Path(a.cache), Path(a.tables)
     cache = {} if a.fresh or not results.exists() else json.loads(results.read_text())
+    DS_SETS[:] = a.set
+    try:  # a bad --set is a clear error naming the key, before any run
+        base_scene(next(iter(DS_CASES)))
+    except DfemInputError as e:
+        ap.error(f"--set: {e}")
+    if cache.get(SETS_KEY, []) != a.set and not a.tables_only and len(cache) > 0:
+        ap.error(f"--set {a.set} differs from the cache's {cache.get(SETS_KEY, [])} "
+                 f"({results}): use another --cache")
+    if not a.tables_only:
+        cache[SETS_KEY] = a.set
     cands = None if a.candidates is None else \
         [CANDIDATES[int(i)] for i in a.candidates.split(",")]
     kcases = tuple(a.knob_cases.split(","))
@@ -368,7 +391,7 @@ def _knob_seeds(cache, case, seeds) -> int:
     """Seeds 1..n of the case's knob runs (at most ``seeds``): the default row of a knob
     table is averaged over the same seeds as the knobs, which may be fewer."""
     ks = [int(k.split("|")[3]) for k in cache
-          if k.startswith(case + "|") and k.split("|")[1] in KNOBS]
+          if k != SETS_KEY and k.startswith(case + "|") and k.split("|")[1] in KNOBS]
     return min(seeds, max(ks)) if ks else seeds
 
 
