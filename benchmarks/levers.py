@@ -82,6 +82,10 @@ SETUPS = {
 # flaws"; the recommended scene's joints keep Table 1's 40 / 20 GPa/m, 70-100x softer
 SETUPS["recommended_jk"] = {**SETUPS["recommended"], "materials.joint.normal_stiffness": "auto",
                             "materials.joint.shear_stiffness": "auto"}
+# the recommended set-up with the joint line cut through the bridges as flaws
+# (joints.0.bridge_material = "flaw"): the tessellation conforms to the whole shear plane,
+# so each bridge, and at k = 0 the whole plane, has a straight intact path along it
+SETUPS["recommended_plane"] = {**SETUPS["recommended"], "joints.0.bridge_material": "flaw"}
 # the recommended set-up with the flaws' tensile strength halved (the section 7 pair)
 SETUPS["recommended_T05"] = {**SETUPS["recommended"], "materials.flaw.tensile_strength": 0.5e6}
 # the recommended set-up on 5, 9 and 11 mm blocks (7 mm: "recommended"), the zones scaled
@@ -91,6 +95,12 @@ for _L in (5, 9, 11):
     SETUPS[f"recommended_L{_L}"] = {**SETUPS["recommended"],
                                     "tessellation.edge_length": _L * 1e-3,
                                     "mesh.zone_size": min(_L * 1e-3 * 2.0 / 7.0, 0.006)}
+# the plane set-up's pair (T = 0.5 MPa) and block sizes
+SETUPS["recommended_plane_T05"] = {**SETUPS["recommended_plane"],
+                                   "materials.flaw.tensile_strength": 0.5e6}
+for _L in (5, 9, 11):
+    SETUPS[f"recommended_plane_L{_L}"] = {**SETUPS[f"recommended_L{_L}"],
+                                          "joints.0.bridge_material": "flaw"}
 
 
 def _floats(s: str) -> list[float]:

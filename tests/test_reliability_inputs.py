@@ -48,6 +48,7 @@ BAD_CLI = [
     (["--set", "materials.rock.poisson_ratio=0.5"], "materials.rock.poisson_ratio"),
     (["--set", "test.stop_post_peak=1"], "test.stop_post_peak"),
     (["--set", 'joints.0.material="nosuch"'], "joints.0.material"),
+    (["--set", 'joints.0.bridge_material="rock"'], "joints.0.bridge_material"),
     (["--set", "output.vtu_every=-1"], "output.vtu_every"),
     (["--set", "specimen.thickness=0"], "specimen.thickness"),
     (["--set", 'joints.0.kind="curve"'], "joints.0.kind"),

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 import shapely
 from contact_fixtures import ROCK, run, single
-from test_geometry import assert_tiling, joint_length
+from test_geometry import L7, assert_tiling, joint_length
 
 from dfem.errors import DfemInputError
 from dfem.geometry import (
@@ -471,3 +471,32 @@ def test_short_direct_shear_on_trigon_runs(tmp_path):
     # 0.25 MPa measured; 0.1 MPa only says the box carries load), and the energy books close
     assert res["peak_shear_stress"] > 0.1e6
     assert np.isfinite(res["energy_balance_error"]) and res["energy_balance_error"] < 1e-3
+
+
+# --------------------------------------------------------------------------- bridges cut
+@pytest.mark.parametrize("kind", ["voronoi", "trigon"])
+@pytest.mark.parametrize("k, bridges", [(0.0, 1), (0.5, 1), (0.7, 1), (0.5, 2)])
+def test_bridge_material_cuts_the_whole_line(kind, k, bridges):
+    """``bridge_material``: the bridges are cut along the joint line as segments of that
+    material, so the tessellation conforms to the whole line; the joints keep their own
+    length and material, and the two together cover the specimen's width exactly."""
+    js = nonpersistent(SHEAR, y=0.025, persistence=k, bridges=bridges, bridge_material="flaw")
+    assert sum(j.material == "flaw" for j in js) == bridges
+    # joints first, then the bridges (the joint index of a bridge edge is after them)
+    assert [j.material for j in js] == sorted((j.material for j in js), key="flaw".__eq__)
+    for seed in (1, 2):
+        t = (tessellate(SHEAR, L7, joints=js, seed=seed) if kind == "voronoi"
+             else trigon(SHEAR, L7, seed=seed, joints=js))
+        assert_tiling(t)
+        on = t.edge_kind == JOINT
+        mats = np.array([t.joints[j].material for j in t.edge_joint[on]])
+        lengths = t.edge_lengths()[on]
+        # round-off only (1e-9 of the width): the line is cut end to end, nothing more
+        assert lengths.sum() / 0.100 == pytest.approx(1.0, abs=1e-9)
+        assert lengths[mats == "joint"].sum() / 0.100 == pytest.approx(k, abs=1e-9)
+        # every edge on the line lies on it (the cut moved no vertex off the line)
+        mid = t.vertices[t.edges[on]].mean(axis=1)
+        assert np.allclose(mid[:, 1], 0.025, atol=1e-12)
+    # without it the bridges are the tessellation's own blocks, as before
+    assert all(j.material == "joint" for j in
+               nonpersistent(SHEAR, y=0.025, persistence=k, bridges=bridges))

@@ -119,11 +119,15 @@ def segment(region, start, end, *, aperture=0.0, material="joint",
 
 
 def nonpersistent(region, *, y, persistence, bridges=1, angle=0.0, aperture=0.0,
-                  material="joint", key="joints.0") -> list[JointSegment]:
+                  material="joint", bridge_material=None,
+                  key="joints.0") -> list[JointSegment]:
     """Joints along one straight line with persistence ``k`` and ``bridges`` rock bridges.
 
     The line is horizontal at height ``y`` and tilted by ``angle`` degrees (CCW) about the
-    midpoint of the horizontal chord; see the module docstring for the layout.
+    midpoint of the horizontal chord; see the module docstring for the layout. With
+    ``bridge_material`` the bridges are cut along the line too, as closed segments of that
+    material (after the joints): the tessellation then conforms to the whole line, and the
+    bridges' contacts carry that material (with ``"flaw"``, intact rock on a straight path).
     """
     _, poly = as_region(region)
     eps = REL_EPS * _size(poly)
@@ -155,8 +159,8 @@ def nonpersistent(region, *, y, persistence, bridges=1, angle=0.0, aperture=0.0,
     W = float(np.hypot(*(q - p)))
     u = (q - p) / W
     if k == 0.0:
-        return []
-    if k == 1.0:
+        intervals = []
+    elif k == 1.0:
         intervals = [(0.0, W)]
     else:
         n = int(bridges)
@@ -165,12 +169,17 @@ def nonpersistent(region, *, y, persistence, bridges=1, angle=0.0, aperture=0.0,
         intervals = [(0.0, half)]
         intervals += [(i * period - half, i * period + half) for i in range(1, n)]
         intervals.append((W - half, W))
+    # the bridges: the gaps between the joints' intervals along the chord
+    ends = [0.0] + [v for iv in intervals for v in iv] + [W]
+    gaps = [(ends[i], ends[i + 1]) for i in range(0, len(ends), 2) if ends[i + 1] > ends[i]]
     out = []
-    for s0, s1 in intervals:
+    for (s0, s1), name, gap in [*((iv, material, ap) for iv in intervals),
+                                *((iv, bridge_material, 0.0) for iv in gaps
+                                  if bridge_material is not None)]:
         a = q if s0 == W else p + s0 * u
         b = q if s1 == W else p + s1 * u
         out.append(JointSegment((float(a[0]), float(a[1])), (float(b[0]), float(b[1])),
-                                ap, str(material)))
+                                gap, str(name)))
     return out
 
 

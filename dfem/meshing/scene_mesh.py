@@ -103,6 +103,7 @@ def joint_segments(scene: Scene, region: np.ndarray) -> list[JointSegment]:
                 angle=j.angle,
                 aperture=j.aperture,
                 material=j.material,
+                bridge_material=j.bridge_material,
                 key=key,
             )
         elif isinstance(j, SegmentJoint):

@@ -96,6 +96,9 @@ class NonPersistentJoint(_JointBase):
     angle: Annotated[float, Field(gt=-90.0, lt=90.0)] = 0.0  #: tilt of the line [deg]
     persistence: Annotated[float, Field(ge=0.0, le=1.0)] = 0.5  #: k
     bridges: Annotated[int, Field(ge=1, le=100)] = 1  #: intact rock bridges on the line
+    #: the bridges cut along the line as contacts of this [materials.*] law ("flaw": a
+    #: straight intact path through each bridge); None = the tessellation's own blocks
+    bridge_material: str | None = None
 
 
 class SegmentJoint(_JointBase):
@@ -388,6 +391,12 @@ class Scene(_Strict):
                 names = [k for k, m in self.materials.items() if isinstance(m, ContactMaterial)]
                 raise DfemInputError(
                     f"joints.{i}.material", j.material, f"must name a contact material: {names}"
+                )
+            bm = getattr(j, "bridge_material", None)
+            if bm is not None and not isinstance(self.materials.get(bm), ContactMaterial):
+                names = [k for k, m in self.materials.items() if isinstance(m, ContactMaterial)]
+                raise DfemInputError(
+                    f"joints.{i}.bridge_material", bm, f"must name a contact material: {names}"
                 )
         if not isinstance(self.materials.get("rock"), ElasticMaterial):
             raise DfemInputError(
