@@ -87,7 +87,9 @@ CANDIDATES = [(2.5e-3, 0.02), (2.5e-3, 0.04), (2.0e-3, 0.04), (2.0e-3, 0.03), (2
               (2.0e-3, 0.04, 0.9), (2.0e-3, 0.04, None, 1.0e6), (1.6e-3, 0.04), (2.0e-3, 0.01),
               (2.0e-3, 0.04, 0.6), (2.0e-3, 0.04, 0.4), (2.0e-3, 0.04, None, 1.0e6, 0.75),
               # the scaled example with less local damping
-              (2.0e-3, 0.04, 0.4, 1.0e6), (2.0e-3, 0.04, 0.5, 1.0e6)]
+              (2.0e-3, 0.04, 0.4, 1.0e6), (2.0e-3, 0.04, 0.5, 1.0e6),
+              # the example (12) at half its velocity: the direct shear's rate error
+              (2.0e-3, 0.02, 0.4, 1.0e6)]
 CANDIDATE_KNOB = "default candidate"
 #: candidate UCS zone sizes [m], run with the UCS example's loading (its approach stage and
 #: platen velocity) on every UCS seed by ``--only candidates --cases ucs``

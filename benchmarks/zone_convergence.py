@@ -4,7 +4,8 @@ points: does either change less as the zones coarsen?
 Run: ``.venv/bin/python benchmarks/zone_convergence.py`` (about 25 minutes on two cores;
 not part of ``make bench``). Options: ``--zones 2.5e-3,2e-3,1.6e-3`` (the last is the
 finest, the one the others are compared with), ``--cases k0.5_sn0.3,k0_sn0.3,k0_sn2.4``,
-``--seeds 1,2,3,4``, ``--workers 2``, ``--json PATH``.
+``--seeds 1,2,3,4``, ``--workers 2``, ``--json PATH``, ``--set KEY=VALUE`` (a scene key of
+every run).
 
 Every run is examples/direct_shear.toml (its velocity, damping and mass scaling) with
 ``mesh.zone_size``, ``solver.contact_integration``, the case's normal stress, persistence
@@ -31,6 +32,7 @@ sys.path.insert(0, str(ROOT))
 
 from _report import cli, header, save  # noqa: E402
 
+from dfem.errors import DfemInputError  # noqa: E402
 from dfem.scene import load_scene  # noqa: E402
 from dfem.studies.sweep import run_tasks, task  # noqa: E402
 
@@ -50,7 +52,14 @@ def main(argv=None) -> dict:
     ap.add_argument("--seeds", default="1,2,3,4")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--json", default=str(OUT))
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a scene key of every run (e.g. test.max_shear_displacement=2e-3: "
+                         "each run read at 2 mm rather than at its confirmed peak)")
     a = ap.parse_args(argv)
+    try:  # a bad --set is a clear error naming the key, before any run
+        scene = load_scene(SCENE, a.set)
+    except DfemInputError as e:
+        ap.error(f"--set: {e}")
     zones = [float(z) for z in a.zones.split(",")]
     seeds = [int(s) for s in a.seeds.split(",")]
     out = Path(tempfile.mkdtemp(prefix="dfem_zone_convergence_"))
@@ -69,7 +78,6 @@ def main(argv=None) -> dict:
                                  sets))
     # the finest and slowest first, so the two workers end together
     jobs.sort(key=lambda j: j[0]["zone_size"])
-    scene = load_scene(SCENE)
     names = [f"{key['case']}_{key['mode']}_{key['zone_size']:g}_s{key['seed']}"
              for key, _ in jobs]
     head = header(__file__, argv)  # dated at the start
@@ -79,7 +87,8 @@ def main(argv=None) -> dict:
     rows = [{**key, **{f: res[f] for f in KEEP}, "sets": sets}
             for (key, sets), res in zip(jobs, results, strict=True)]
     report = {**head, "date_end": time.strftime("%Y-%m-%d %H:%M"),
-              "scene": str(SCENE.relative_to(ROOT)), "base_sets": BASE, "rows": rows}
+              "scene": str(SCENE.relative_to(ROOT)), "base_sets": BASE, "scene_sets": a.set,
+              "rows": rows}
     save(report, a.json, tables(report))
     return report
 
