@@ -173,13 +173,13 @@ def nonpersistent(region, *, y, persistence, bridges=1, angle=0.0, aperture=0.0,
     ends = [0.0] + [v for iv in intervals for v in iv] + [W]
     gaps = [(ends[i], ends[i + 1]) for i in range(0, len(ends), 2) if ends[i + 1] > ends[i]]
     out = []
-    for (s0, s1), name, gap in [*((iv, material, ap) for iv in intervals),
-                                *((iv, bridge_material, 0.0) for iv in gaps
-                                  if bridge_material is not None)]:
+    for (s0, s1), name, opening in [*((iv, material, ap) for iv in intervals),
+                                    *((iv, bridge_material, 0.0) for iv in gaps
+                                      if bridge_material is not None)]:
         a = q if s0 == W else p + s0 * u
         b = q if s1 == W else p + s1 * u
         out.append(JointSegment((float(a[0]), float(a[1])), (float(b[0]), float(b[1])),
-                                gap, str(name)))
+                                opening, str(name)))
     return out
 
 

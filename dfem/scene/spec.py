@@ -384,20 +384,15 @@ class Scene(_Strict):
 
     @model_validator(mode="after")
     def _cross_checks(self):
+        laws = [k for k, m in self.materials.items() if isinstance(m, ContactMaterial)]
         for i, j in enumerate(self.joints):
-            if j.material not in self.materials or not isinstance(
-                self.materials[j.material], ContactMaterial
-            ):
-                names = [k for k, m in self.materials.items() if isinstance(m, ContactMaterial)]
-                raise DfemInputError(
-                    f"joints.{i}.material", j.material, f"must name a contact material: {names}"
-                )
-            bm = getattr(j, "bridge_material", None)
-            if bm is not None and not isinstance(self.materials.get(bm), ContactMaterial):
-                names = [k for k, m in self.materials.items() if isinstance(m, ContactMaterial)]
-                raise DfemInputError(
-                    f"joints.{i}.bridge_material", bm, f"must name a contact material: {names}"
-                )
+            # the joint's own law, and a non-persistent joint's bridges' law when given
+            for field in ("material", "bridge_material"):
+                name = getattr(j, field, None)
+                if (name is not None or field == "material") and name not in laws:
+                    raise DfemInputError(
+                        f"joints.{i}.{field}", name, f"must name a contact material: {laws}"
+                    )
         if not isinstance(self.materials.get("rock"), ElasticMaterial):
             raise DfemInputError(
                 "materials.rock", None, "the block material must have young_modulus etc."
