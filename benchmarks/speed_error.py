@@ -157,8 +157,8 @@ def candidate_sets(zone: float, velocity: float, damping: float | None = None,
 
 
 #: ``--set KEY=VALUE`` scene keys applied to every direct shear run, default and
-#: reference alike (e.g. ``test.max_shear_displacement=2e-3``: every run read at 2 mm, as
-#: the cache's entries of dfem 0.1.0 were, instead of to its confirmed peak)
+#: reference alike (e.g. ``test.max_shear_displacement=2e-3``: every run read at 2 mm, where
+#: a Voronoi run taken to its confirmed peak goes on climbing)
 DS_SETS: list[str] = []
 
 
@@ -393,7 +393,7 @@ def _knob_seeds(cache, case, seeds) -> int:
     """Seeds 1..n of the case's knob runs (at most ``seeds``): the default row of a knob
     table is averaged over the same seeds as the knobs, which may be fewer."""
     ks = [int(k.split("|")[3]) for k in cache
-          if k != SETS_KEY and k.startswith(case + "|") and k.split("|")[1] in KNOBS]
+          if k.startswith(case + "|") and k.split("|")[1] in KNOBS]
     return min(seeds, max(ks)) if ks else seeds
 
 

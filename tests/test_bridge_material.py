@@ -39,4 +39,3 @@ def test_cut_bridges_read_the_sum_of_the_plane_and_the_joints(sn, seed):
     # 1.34x (2 MPa) the joints' friction; bridges of the joints' law would read 1.00x (and sum
     # exactly above)
     assert half > 1.2 * friction
-

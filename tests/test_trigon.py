@@ -482,8 +482,8 @@ def test_bridge_material_cuts_the_whole_line(kind, k, bridges):
     length and material, and the two together cover the specimen's width exactly."""
     js = nonpersistent(SHEAR, y=0.025, persistence=k, bridges=bridges, bridge_material="flaw")
     assert sum(j.material == "flaw" for j in js) == bridges
-    # joints first, then the bridges (the joint index of a bridge edge is after them)
-    assert [j.material for j in js] == sorted((j.material for j in js), key="flaw".__eq__)
+    # the joints first, then the bridges
+    assert [j.material for j in js] == ["joint"] * (len(js) - bridges) + ["flaw"] * bridges
     for seed in (1, 2):
         t = (tessellate(SHEAR, L7, joints=js, seed=seed) if kind == "voronoi"
              else trigon(SHEAR, L7, seed=seed, joints=js))
@@ -494,9 +494,8 @@ def test_bridge_material_cuts_the_whole_line(kind, k, bridges):
         # round-off only (1e-9 of the width): the line is cut end to end, nothing more
         assert lengths.sum() / 0.100 == pytest.approx(1.0, abs=1e-9)
         assert lengths[mats == "joint"].sum() / 0.100 == pytest.approx(k, abs=1e-9)
-        # every edge on the line lies on it (the cut moved no vertex off the line)
-        mid = t.vertices[t.edges[on]].mean(axis=1)
-        assert np.allclose(mid[:, 1], 0.025, atol=1e-12)
+        # both ends of every edge on the line lie on it (the cut moved no vertex off it)
+        assert np.allclose(t.vertices[t.edges[on]][..., 1], 0.025, atol=1e-12)
     # without it the bridges are the tessellation's own blocks, as before
     assert all(j.material == "joint" for j in
                nonpersistent(SHEAR, y=0.025, persistence=k, bridges=bridges))

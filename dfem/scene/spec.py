@@ -389,7 +389,7 @@ class Scene(_Strict):
             # the joint's own law, and a non-persistent joint's bridges' law when given
             for field in ("material", "bridge_material"):
                 name = getattr(j, field, None)
-                if (name is not None or field == "material") and name not in laws:
+                if name is not None and name not in laws:
                     raise DfemInputError(
                         f"joints.{i}.{field}", name, f"must name a contact material: {laws}"
                     )
