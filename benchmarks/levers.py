@@ -86,6 +86,9 @@ SETUPS["recommended_jk"] = {**SETUPS["recommended"], "materials.joint.normal_sti
 # (joints.0.bridge_material = "flaw"): the tessellation conforms to the whole shear plane,
 # so each bridge, and at k = 0 the whole plane, has a straight intact path along it
 SETUPS["recommended_plane"] = {**SETUPS["recommended"], "joints.0.bridge_material": "flaw"}
+# the recommended set-up in the rising box (test.shear_box = "rising": the upper box and its
+# platen rise with the specimen's dilation under the normal load, as in a real shear box)
+SETUPS["recommended_rising"] = {**SETUPS["recommended"], "test.shear_box": "rising"}
 # the recommended set-up with the flaws' tensile strength halved (the section 7 pair)
 SETUPS["recommended_T05"] = {**SETUPS["recommended"], "materials.flaw.tensile_strength": 0.5e6}
 # the recommended set-up on 5, 9 and 11 mm blocks (7 mm: "recommended"), the zones scaled
