@@ -88,6 +88,31 @@ def test_seeds_and_sizes_quality_table():
         assert 0.9 <= min(ratio) and max(ratio) <= 1.1  # see test_tiling_and_quality
 
 
+def test_size_field_is_numpys_sum_to_the_bit():
+    """The size field gmsh calls (plain floats, for speed) gives the bits of the same sum
+    formed over numpy arrays, at random points and seeds, so a Trigon tessellation does not
+    depend on which of the two forms computes it; the helper sums as numpy does at every
+    length up to past its 128-term blocks. (numpy's cos is the C library's here; where a
+    numpy build has its own, the numpy form itself would give other meshes.)"""
+    rng = np.random.default_rng(11)
+    for seed in range(1, 6):
+        L = 0.004 + 0.002 * seed
+        h = tg.size_field(L, np.random.default_rng(seed))
+        g = np.random.default_rng(seed)  # the same draws as size_field's, in numpy form
+        k = g.normal(size=(tg.WAVES, 2))
+        k *= (2.0 * math.pi / (tg.WAVELENGTH * L)) / np.hypot(k[:, 0], k[:, 1])[:, None]
+        phase = g.uniform(0.0, 2.0 * math.pi, size=tg.WAVES)
+        a = tg.SIZE_VARIATION * math.sqrt(2.0 / tg.WAVES)
+        for x, y in rng.uniform(-0.2, 0.2, size=(500, 2)).tolist():
+            ref = tg.SIZE_FACTOR * L * math.exp(
+                a * float(np.sum(np.cos(k[:, 0] * x + k[:, 1] * y + phase))))
+            assert h(x, y) == ref
+    for n in [*range(40), 127, 128, 129, 300]:
+        for _ in range(20):
+            v = (rng.normal(size=n) * 10.0 ** rng.uniform(-3, 3, size=n)).tolist()
+            assert tg._numpy_sum(list(v)) == float(np.sum(np.array(v)))
+
+
 def test_repair_is_needed_and_acts():
     """The raw perturbation makes triangles worse than the bounds (so the quality tests
     above can fail); after the repair none is left, and the nodes still moved."""

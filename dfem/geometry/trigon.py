@@ -78,11 +78,39 @@ def size_field(L: float, rng):
     phase = rng.uniform(0.0, 2.0 * math.pi, size=WAVES)
     h0 = SIZE_FACTOR * L
     a = SIZE_VARIATION * math.sqrt(2.0 / WAVES)  # each cos has variance 1/2
+    waves = list(zip(k[:, 0].tolist(), k[:, 1].tolist(), phase.tolist(), strict=True))
+    cos = math.cos
 
+    # gmsh calls this once per mesh point (about 50,000 times on the paper's specimen at 4 mm):
+    # plain floats, a fifth of the time of the same sum over numpy arrays, and the same bits
+    # (each term as numpy forms it, summed in numpy's order: tests/test_trigon.py)
     def h(x, y):
-        return h0 * math.exp(a * float(np.sum(np.cos(k[:, 0] * x + k[:, 1] * y + phase))))
+        return h0 * math.exp(a * _numpy_sum([cos(kx * x + ky * y + p) for kx, ky, p in waves]))
 
     return h
+
+
+def _numpy_sum(v: list[float]) -> float:
+    """``float(np.sum(v))`` of a short list of floats, added in numpy's order (its pairwise
+    sum: below 8 terms one after the other; from 8 to 128 eight running sums, combined in
+    pairs, then the rest one after the other), so the result is numpy's to the bit."""
+    n = len(v)
+    if n < 8:
+        s = 0.0
+        for t in v:
+            s += t
+        return s
+    if n > 128:
+        return float(np.sum(v))
+    r = v[:8]
+    m = n - n % 8
+    for i in range(8, m, 8):
+        for j in range(8):
+            r[j] += v[i + j]
+    s = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+    for t in v[m:]:
+        s += t
+    return s
 
 
 #: a point closer than this * the target size to a line not connected to it is a tight spot;
