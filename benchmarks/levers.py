@@ -98,6 +98,10 @@ for _L in (5, 9, 11):
     SETUPS[f"recommended_L{_L}"] = {**SETUPS["recommended"],
                                     "tessellation.edge_length": _L * 1e-3,
                                     "mesh.zone_size": min(_L * 1e-3 * 2.0 / 7.0, 0.006)}
+# the rising box on the other block sizes
+for _L in (5, 9, 11):
+    SETUPS[f"recommended_rising_L{_L}"] = {**SETUPS[f"recommended_L{_L}"],
+                                           "test.shear_box": "rising"}
 # the plane set-up's pair (T = 0.5 MPa) and block sizes
 SETUPS["recommended_plane_T05"] = {**SETUPS["recommended_plane"],
                                    "materials.flaw.tensile_strength": 0.5e6}
