@@ -102,6 +102,13 @@ for _L in (5, 9, 11):
 for _L in (5, 9, 11):
     SETUPS[f"recommended_rising_L{_L}"] = {**SETUPS[f"recommended_L{_L}"],
                                            "test.shear_box": "rising"}
+# the box gap as wide as a block (test.box_gap = L; the template's is 10 % of H, 5 mm, a
+# block at 5 mm and 0.45 of one at 11 mm): no block spans the gap between the boxes, as a
+# soil box's gap is set wider than its largest grain
+SETUPS["recommended_gapL"] = {**SETUPS["recommended"], "test.box_gap": 7e-3}
+for _L in (9, 11):
+    SETUPS[f"recommended_gapL_L{_L}"] = {**SETUPS[f"recommended_L{_L}"],
+                                         "test.box_gap": _L * 1e-3}
 # the plane set-up's pair (T = 0.5 MPa) and block sizes
 SETUPS["recommended_plane_T05"] = {**SETUPS["recommended_plane"],
                                    "materials.flaw.tensile_strength": 0.5e6}

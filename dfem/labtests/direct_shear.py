@@ -24,11 +24,11 @@ dead load on the specimen's top edge, which may deform and tilt (a stress bounda
 shear load then enters through the upper walls only, the normal displacement is the mean
 rise of the top edge's nodes, and constant normal stiffness is not available.
 
-The box gap is 10 % of H. Box and platen contacts are created by detection. The walls are
-frictionless (wall friction adds to the normal load on the shear plane whenever the
-specimen halves tilt or dilate along them, and biases the strength: measured +3 % on a
-persistent 30 degree joint); the base and the platen grip the specimen with the flaw
-material's residual friction.
+The box gap is `test.box_gap` (default 10 % of H). Box and platen contacts are created
+by detection. The walls are frictionless (wall friction adds to the normal load on the
+shear plane whenever the specimen halves tilt or dilate along them, and biases the
+strength: measured +3 % on a persistent 30 degree joint); the base and the platen grip
+the specimen with the flaw material's residual friction.
 
 Measured: shear displacement = displacement of the upper box; shear stress = horizontal
 force on the moving parts (upper walls + platen) / W, and the platen's part of it alone
@@ -53,7 +53,7 @@ from dfem.labtests.base import (
     rect,
 )
 from dfem.labtests.peak import confirmed, read_peak, stop_fraction
-from dfem.meshing.scene_mesh import BOX_GAP_FRACTION
+from dfem.meshing.scene_mesh import box_gap
 from dfem.scene import Scene
 from dfem.scene.rates import shear_velocity
 
@@ -150,7 +150,13 @@ class DirectShear:
                 'constant normal stiffness (test.normal_stiffness) needs the servo platen: '
                 'normal_loading = "platen"',
             )
-        self.gap = BOX_GAP_FRACTION * H
+        self.gap = box_gap(scene, H)
+        if not (ys - self.gap / 2 > 0.0 and ys + self.gap / 2 < H):
+            raise DfemInputError(
+                "test.box_gap", self.gap,
+                f"must leave both boxes a wall: under {2 * min(ys, H - ys):g} m (twice the "
+                f"shear plane's distance {min(ys, H - ys):g} m from the nearer end)",
+            )
         self.tw = WALL_FRACTION * H
         self.clear = PLATEN_CLEARANCE_FRACTION * W
         self.pt = 0.2 * H

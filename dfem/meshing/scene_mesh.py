@@ -130,6 +130,12 @@ def joint_segments(scene: Scene, region: np.ndarray) -> list[JointSegment]:
 #: box with it (dfem.labtests.direct_shear)
 BOX_GAP_FRACTION = 0.10
 
+def box_gap(scene: Scene, height: float) -> float:
+    """The direct shear box's gap [m]: ``test.box_gap``, or BOX_GAP_FRACTION x ``height``."""
+    g = scene.test.box_gap
+    return BOX_GAP_FRACTION * height if g is None else float(g)
+
+
 #: the Voronoi band must be at least this many box gaps wide (docs/labtests.md, band model)
 BAND_MIN_GAPS = 2.0
 
@@ -171,13 +177,12 @@ def band_region(scene: Scene, outline: np.ndarray | None = None) -> np.ndarray |
     x0, x1 = outline[:, 0].min(), outline[:, 0].max()
     y0, y1, ys = shear_plane(scene, outline)
     H = y1 - y0
-    wmin = BAND_MIN_GAPS * BOX_GAP_FRACTION * H
+    wmin = BAND_MIN_GAPS * box_gap(scene, H)
     if bw < wmin * (1.0 - 1e-9):  # (0.2 * 0.05 is 0.010000000000000002)
         raise DfemInputError(
             key,
             bw,
-            f"must be >= {wmin:g} m ({BAND_MIN_GAPS:g} box gaps = "
-            f"{BAND_MIN_GAPS * BOX_GAP_FRACTION:g} x the specimen height)",
+            f"must be >= {wmin:g} m ({BAND_MIN_GAPS:g} box gaps of {box_gap(scene, H):g} m)",
         )
     lo, hi = ys - bw / 2, ys + bw / 2
     if lo < y0 - 1e-12 * H or hi > y1 + 1e-12 * H:
@@ -309,7 +314,7 @@ def vertex_zone_floor(scene: Scene, tess: Tessellation, sizes) -> np.ndarray | N
         )
     y0, y1, ys = shear_plane(scene, np.asarray(tess.region, dtype=np.float64))
     H = y1 - y0
-    d = np.maximum(np.abs(np.asarray(tess.vertices)[:, 1] - ys) - BOX_GAP_FRACTION * H / 2, 0.0)
+    d = np.maximum(np.abs(np.asarray(tess.vertices)[:, 1] - ys) - box_gap(scene, H) / 2, 0.0)
     return np.minimum(scene.mesh.zone_size + g * d, float(np.max(sizes)))
 
 

@@ -185,6 +185,9 @@ class TestSpec(_Strict):
     #: maximum over this much shear displacement; it confirms a peak as a post-peak drop does
     plateau_length: Pos = 1.0e-3
     shear_plane_y: Real | None = None  #: [m]; default mid-height
+    #: direct shear [m]: the gap between the lower and the upper box, centred on the shear
+    #: plane; None = 10 % of the specimen height
+    box_gap: Pos | None = None
     #: direct shear: "platen" = a rigid top platen servo-held at normal_stress, kept from
     #: rotating; "tilting_platen" = the same platen free to rotate (a seated platen: the
     #: normal force's line of action stays at the platen's centre); "traction" =
@@ -221,6 +224,12 @@ class TestSpec(_Strict):
                 "test.confining_stress", self.confining_stress,
                 f'acts only with test.kind = "biaxial" (this test is {self.kind!r}); '
                 "remove it, or run the biaxial test",
+            )
+        if self.box_gap is not None and self.kind != "direct_shear":
+            raise DfemInputError(
+                "test.box_gap", self.box_gap,
+                f'acts only with test.kind = "direct_shear" (this test is {self.kind!r}); '
+                "remove it",
             )
         if self.max_axial_strain is not None and self.kind != "biaxial":
             raise DfemInputError(
