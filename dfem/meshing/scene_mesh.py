@@ -125,10 +125,11 @@ def joint_segments(scene: Scene, region: np.ndarray) -> list[JointSegment]:
     return out
 
 
-#: the direct shear box's gap between its halves / specimen height: the band model's width
-#: and the zone grading are measured in it here, and the direct shear template builds its
-#: box with it (dfem.labtests.direct_shear)
+#: the direct shear box's gap between its halves / specimen height unless the scene gives
+#: ``test.box_gap`` (:func:`box_gap`): the band model's width and the zone grading are
+#: measured in the gap here, and the direct shear template builds its box with it
 BOX_GAP_FRACTION = 0.10
+
 
 def box_gap(scene: Scene, height: float) -> float:
     """The direct shear box's gap [m]: ``test.box_gap``, or BOX_GAP_FRACTION x ``height``."""
@@ -177,12 +178,11 @@ def band_region(scene: Scene, outline: np.ndarray | None = None) -> np.ndarray |
     x0, x1 = outline[:, 0].min(), outline[:, 0].max()
     y0, y1, ys = shear_plane(scene, outline)
     H = y1 - y0
-    wmin = BAND_MIN_GAPS * box_gap(scene, H)
+    gap = box_gap(scene, H)
+    wmin = BAND_MIN_GAPS * gap
     if bw < wmin * (1.0 - 1e-9):  # (0.2 * 0.05 is 0.010000000000000002)
         raise DfemInputError(
-            key,
-            bw,
-            f"must be >= {wmin:g} m ({BAND_MIN_GAPS:g} box gaps of {box_gap(scene, H):g} m)",
+            key, bw, f"must be >= {wmin:g} m ({BAND_MIN_GAPS:g} box gaps of {gap:g} m)",
         )
     lo, hi = ys - bw / 2, ys + bw / 2
     if lo < y0 - 1e-12 * H or hi > y1 + 1e-12 * H:
