@@ -27,7 +27,9 @@ def test_the_walls_stand_half_the_gap_from_the_plane(gap):
     sets = COARSE + ([] if gap is None else [f"test.box_gap={gap}"])
     lab = build_test(load_scene(EX / "direct_shear.toml", sets))
     g = 0.1 * 0.05 if gap is None else gap  # the example: H = 50 mm, plane at mid-height
+    # 1e-12: the same gap to rounding (0.1 x 0.05 against the literal 0.005)
     assert lab.info["box_gap"] == pytest.approx(g, rel=1e-12)
+    # 1e-9 m: _wall_ends rounds the corners to the nanometre to merge the walls' shared ones
     assert _wall_ends(lab) == pytest.approx([0.025 - g / 2, 0.025 + g / 2], abs=1e-9)
 
 
